@@ -102,7 +102,7 @@ def reference_flight(
             g_prev = sol.sol(t_prev)[index] - level
             g_e = sol.sol(t_e)[index] - level
             if g_prev * g_e < 0 and (direction == 0 or np.sign(g_e) == direction):
-                t_c = brentq(lambda t: sol.sol(t)[index] - level, t_prev, t_e, xtol=1e-14, rtol=1e-14)
+                t_c = brentq(lambda t, i=index, lv=level: sol.sol(t)[i] - lv, t_prev, t_e, xtol=1e-14, rtol=1e-14)
                 if t_c < t_end:
                     t_end, end = t_c, k
     if end is None:

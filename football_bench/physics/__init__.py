@@ -22,3 +22,39 @@ def _kernel_cache_dir() -> Path:
 
 
 numba.config.CACHE_DIR = str(_kernel_cache_dir())
+
+from football_bench.physics.aero import aero_force, drag_coefficient, lift_coefficient, spin_parameter  # noqa: E402
+from football_bench.physics.events import Event  # noqa: E402
+from football_bench.physics.fast import FastEngine  # noqa: E402
+from football_bench.physics.flight import DEFAULT_TIMESTEP_S, Engine, FlightResult, Kicks, sample_kick_mix  # noqa: E402
+from football_bench.physics.mujoco_engine import MujocoEngine  # noqa: E402
+from football_bench.physics.params import FlightParams  # noqa: E402
+
+ENGINES: dict[str, type[Engine]] = {"fast": FastEngine, "mujoco": MujocoEngine}
+
+
+def make_engine(name: str = "fast", **kwargs: object) -> Engine:
+    """An engine by name: ``"fast"`` (compiled, for training) or ``"mujoco"`` (the scene simulator)."""
+    try:
+        return ENGINES[name](**kwargs)  # type: ignore[arg-type]
+    except KeyError:
+        raise ValueError(f"unknown engine {name!r}; choose one of {sorted(ENGINES)}.") from None
+
+
+__all__ = [
+    "DEFAULT_TIMESTEP_S",
+    "ENGINES",
+    "Engine",
+    "Event",
+    "FastEngine",
+    "FlightParams",
+    "FlightResult",
+    "Kicks",
+    "MujocoEngine",
+    "aero_force",
+    "drag_coefficient",
+    "lift_coefficient",
+    "make_engine",
+    "sample_kick_mix",
+    "spin_parameter",
+]

@@ -46,6 +46,19 @@ def hermite_rate(s: float, h: float, a0: float, da0: float, a1: float, da1: floa
 
 
 @nb.njit(cache=True)
+def end_state(s: float, h: float, x0: np.ndarray, x1: np.ndarray, eta: float, out: np.ndarray) -> None:
+    """Position, velocity and spin (9 values) at step fraction ``s`` between states ``x0`` and ``x1``.
+
+    Position is the cubic Hermite interpolant, velocity its rate, spin the Hermite
+    interpolant of ``dw/dt = -eta w``.
+    """
+    for j in range(3):
+        out[j] = hermite(s, h, x0[j], x0[3 + j], x1[j], x1[3 + j])
+        out[3 + j] = hermite_rate(s, h, x0[j], x0[3 + j], x1[j], x1[3 + j])
+        out[6 + j] = hermite(s, h, x0[6 + j], -eta * x0[6 + j], x1[6 + j], -eta * x1[6 + j])
+
+
+@nb.njit(cache=True)
 def _rate_root(h: float, a0: float, da0: float, a1: float, da1: float) -> float:
     """Fraction of the step where the interpolant's rate vanishes (rates of opposite sign at the ends)."""
     lo, hi = 0.0, 1.0

@@ -12,13 +12,14 @@ import numpy as np
 
 from football_bench.physics import constants as C
 from football_bench.physics.aero import aero_force_scalar
-from football_bench.physics.events import NO_EVENT, Event, hermite, hermite_rate, scan_step
+from football_bench.physics.events import NO_EVENT, Event, end_state, scan_step
 from football_bench.physics.flight import Engine, FlightResult, Kicks, empty_result
 from football_bench.physics.params import P_MASS
 from football_bench.physics.refine import TICKS_PER_STEP, swings
 
 _G = C.GRAVITY_MPS2
 _ETA = C.SPIN_DECAY_PER_S
+_TIMEOUT = int(Event.TIMEOUT)
 
 
 @nb.njit(cache=True, inline="always")
@@ -60,8 +61,7 @@ def _fly_one(
     stops: np.ndarray,
     cross_t: np.ndarray,
     cross_p: np.ndarray,
-    end_p: np.ndarray,
-    end_v: np.ndarray,
+    end_x: np.ndarray,
     track: np.ndarray,
 ) -> tuple[int, int, float, int]:
     """Fly state ``x`` (modified in place) to its end; returns (event, plane, t_f, samples)."""
@@ -85,12 +85,10 @@ def _fly_one(
                 t0, hs, x[0:3], x[3:6], x1[0:3], x1[3:6], ceiling, planes, stops, cross_t, cross_p
             )
             if event != NO_EVENT:
-                for j in range(3):
-                    end_p[j] = hermite(s, hs, x[j], x[3 + j], x1[j], x1[3 + j])
-                    end_v[j] = hermite_rate(s, hs, x[j], x[3 + j], x1[j], x1[3 + j])
+                end_state(s, hs, x, x1, _ETA, end_x)
                 if recording:
                     track[step + 1, 0] = t0 + s * hs
-                    track[step + 1, 1:4] = end_p
+                    track[step + 1, 1:4] = end_x[0:3]
                 return event, plane, t0 + s * hs, step + 2
             x[:] = x1
             done_ticks += ticks
@@ -98,9 +96,8 @@ def _fly_one(
         if recording:
             track[step + 1, 0] = (step + 1) * h
             track[step + 1, 1:4] = x[0:3]
-    end_p[:] = x[0:3]
-    end_v[:] = x[3:6]
-    return 3, -1, max_steps * h, max_steps + 1
+    end_x[:] = x
+    return _TIMEOUT, -1, max_steps * h, max_steps + 1
 
 
 @nb.njit(cache=True, parallel=True)
@@ -115,8 +112,7 @@ def _fly_all(
     event: np.ndarray,
     plane: np.ndarray,
     t_f: np.ndarray,
-    end_p: np.ndarray,
-    end_v: np.ndarray,
+    end_x: np.ndarray,
     cross_t: np.ndarray,
     cross_p: np.ndarray,
     tracks: np.ndarray,
@@ -125,7 +121,7 @@ def _fly_all(
     for i in nb.prange(state0.shape[0]):
         x = state0[i].copy()
         ev, pl, tf, length = _fly_one(
-            x, packed[i], h, max_steps, ceiling, planes[i], stops, cross_t[i], cross_p[i], end_p[i], end_v[i], tracks[i]
+            x, packed[i], h, max_steps, ceiling, planes[i], stops, cross_t[i], cross_p[i], end_x[i], tracks[i]
         )
         event[i], plane[i], t_f[i], lengths[i] = ev, pl, tf, length
 
@@ -152,14 +148,12 @@ class FastEngine(Engine):
             out.event,
             out.plane,
             out.t_f_s,
-            out.end_pos_m,
-            out.end_vel_mps,
+            out.end_state,
             out.cross_t_s,
             out.cross_pos_m,
             tracks,
             lengths,
         )
-        assert Event.TIMEOUT == 3
         if not record:
             return out
-        return FlightResult(**{**out.__dict__, "trajectories": [tracks[i, : lengths[i]].copy() for i in range(n)]})
+        return out.with_trajectories([tracks[i, : lengths[i]].copy() for i in range(n)])

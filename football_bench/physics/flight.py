@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -69,7 +69,8 @@ class Kicks:
 class FlightResult:
     """Outcome of ``n`` flights. Times in s, positions in m, velocities in m/s.
 
-    ``event`` holds :class:`~football_bench.physics.events.Event` codes and ``plane`` the
+    ``end_state`` holds position, velocity and world-frame spin at the end (see the
+    ``end_*`` properties). ``event`` holds :class:`~football_bench.physics.events.Event` codes and ``plane`` the
     stopping plane's index (-1 otherwise). ``cross_t_s[i, k]`` / ``cross_pos_m[i, k]`` are the
     first crossing of reported plane ``k`` before the end (NaN if none). ``trajectories``, when
     recorded, holds one ``(T_i, 4)`` array of ``(t, x, y, z)`` per flight, ending at the event.
@@ -78,14 +79,31 @@ class FlightResult:
     event: np.ndarray
     plane: np.ndarray
     t_f_s: np.ndarray
-    end_pos_m: np.ndarray
-    end_vel_mps: np.ndarray
+    end_state: np.ndarray
     cross_t_s: np.ndarray
     cross_pos_m: np.ndarray
     trajectories: list[np.ndarray] | None = None
 
     def __len__(self) -> int:
         return self.t_f_s.shape[0]
+
+    @property
+    def end_pos_m(self) -> np.ndarray:
+        """Ball centre at the end [m], ``(n, 3)``."""
+        return self.end_state[:, 0:3]
+
+    @property
+    def end_vel_mps(self) -> np.ndarray:
+        """Velocity at the end [m/s], ``(n, 3)``."""
+        return self.end_state[:, 3:6]
+
+    @property
+    def end_omega_radps(self) -> np.ndarray:
+        """Spin at the end, world frame [rad/s], ``(n, 3)``."""
+        return self.end_state[:, 6:9]
+
+    def with_trajectories(self, trajectories: list[np.ndarray]) -> FlightResult:
+        return replace(self, trajectories=trajectories)
 
 
 def empty_result(n: int, n_planes: int) -> FlightResult:
@@ -94,8 +112,7 @@ def empty_result(n: int, n_planes: int) -> FlightResult:
         event=np.full(n, -1, dtype=np.int8),
         plane=np.full(n, -1, dtype=np.int64),
         t_f_s=np.full(n, np.nan),
-        end_pos_m=np.full((n, 3), np.nan),
-        end_vel_mps=np.full((n, 3), np.nan),
+        end_state=np.full((n, 9), np.nan),
         cross_t_s=np.full((n, n_planes), np.nan),
         cross_pos_m=np.full((n, n_planes, 3), np.nan),
     )
@@ -134,3 +151,21 @@ class Engine(ABC):
     @abstractmethod
     def fly_kicks(self, kicks: Kicks, record: bool = False) -> FlightResult:
         """Fly already validated kicks."""
+
+
+def sample_kick_mix(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The suite's reference kick mix (benchmarks and the uncertainty study), from the ground:
+    speed uniform in 5-34 m/s, elevation uniform in 3-70 deg, azimuth uniform, spin magnitude
+    uniform in 0-62.8 rad/s about a uniformly random axis. Mean flight about 1.35 s.
+
+    Returns velocities [m/s] and spins [rad/s], each ``(n, 3)``.
+    """
+    speed = rng.uniform(5.0, C.MAX_SPEED_MPS, n)
+    elevation = np.radians(rng.uniform(3.0, 70.0, n))
+    azimuth = rng.uniform(0.0, 2.0 * np.pi, n)
+    vel = speed[:, None] * np.column_stack(
+        [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
+    )
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    return vel, axis * rng.uniform(0.0, C.MAX_SPIN_RADPS, (n, 1))

@@ -31,7 +31,7 @@ import numpy as np
 from football_bench import constants as K
 from football_bench.physics import constants as C
 from football_bench.physics.aero import aero_force_scalar
-from football_bench.physics.events import NO_EVENT, Event, hermite, hermite_rate, scan_step
+from football_bench.physics.events import NO_EVENT, Event, end_state, scan_step
 from football_bench.physics.flight import DEFAULT_TIMESTEP_S, Engine, FlightResult, Kicks, empty_result
 from football_bench.physics.params import P_MASS, P_RADIUS, FlightParams
 from football_bench.physics.refine import TICKS_PER_STEP, swings
@@ -69,8 +69,7 @@ def _apply_aero(
 def _scan_batch(
     t0: float,
     h: float,
-    prev_p: np.ndarray,
-    prev_v: np.ndarray,
+    prev: np.ndarray,
     qpos: np.ndarray,
     qvel: np.ndarray,
     qposadr: np.ndarray,
@@ -82,32 +81,45 @@ def _scan_batch(
     event: np.ndarray,
     plane: np.ndarray,
     t_f: np.ndarray,
-    end_p: np.ndarray,
-    end_v: np.ndarray,
+    end_x: np.ndarray,
     cross_t: np.ndarray,
     cross_p: np.ndarray,
 ) -> None:
-    """Event scan of one step for every ball still flying; ``prev_*`` advance to the new state."""
-    p1 = np.empty(3)
-    v1 = np.empty(3)
+    """Event scan of one step for every ball still flying; ``prev`` (position, velocity,
+    world spin) advances to the new state."""
+    x1 = np.empty(9)
     for i in range(done.shape[0]):
         if done[i]:
             continue
+        q, a = qposadr[i], dofadr[i]
         for j in range(3):
-            p1[j] = qpos[qposadr[i] + j]
-            v1[j] = qvel[dofadr[i] + j]
-        ev, pl, s = scan_step(t0, h, prev_p[i], prev_v[i], p1, v1, ceiling, planes[i], stops, cross_t[i], cross_p[i])
+            x1[j] = qpos[q + j]
+            x1[3 + j] = qvel[a + j]
+        _rotate(qpos[q + 3 : q + 7], qvel[a + 3 : a + 6], x1[6:9])
+        x0 = prev[i]
+        ev, pl, s = scan_step(
+            t0, h, x0[0:3], x0[3:6], x1[0:3], x1[3:6], ceiling, planes[i], stops, cross_t[i], cross_p[i]
+        )
         if ev != NO_EVENT:
-            for j in range(3):
-                end_p[i, j] = hermite(s, h, prev_p[i, j], prev_v[i, j], p1[j], v1[j])
-                end_v[i, j] = hermite_rate(s, h, prev_p[i, j], prev_v[i, j], p1[j], v1[j])
+            end_state(s, h, x0, x1, C.SPIN_DECAY_PER_S, end_x[i])
             event[i], plane[i], t_f[i], done[i] = ev, pl, t0 + s * h, True
-        prev_p[i] = p1
-        prev_v[i] = v1
+        x0[:] = x1
+
+
+@nb.njit(cache=True, inline="always")
+def _rotate(quat: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """``out = R(quat) v`` for a unit quaternion ``(w, x, y, z)``: body frame to world frame."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    tx = 2.0 * (y * v[2] - z * v[1])
+    ty = 2.0 * (z * v[0] - x * v[2])
+    tz = 2.0 * (x * v[1] - y * v[0])
+    out[0] = v[0] + w * tx + (y * tz - z * ty)
+    out[1] = v[1] + w * ty + (z * tx - x * tz)
+    out[2] = v[2] + w * tz + (x * ty - y * tx)
 
 
 @nb.njit(cache=True)
-def _any_swing(omega0: np.ndarray, prev_v: np.ndarray, qvel: np.ndarray, dofadr: np.ndarray, done: np.ndarray) -> bool:
+def _any_swing(omega0: np.ndarray, prev: np.ndarray, qvel: np.ndarray, dofadr: np.ndarray, done: np.ndarray) -> bool:
     """Whether any flying ball's lift direction swung too far in the last step (see ``refine``)."""
     for i in range(done.shape[0]):
         a = dofadr[i]
@@ -115,9 +127,9 @@ def _any_swing(omega0: np.ndarray, prev_v: np.ndarray, qvel: np.ndarray, dofadr:
             omega0[i, 0],
             omega0[i, 1],
             omega0[i, 2],
-            prev_v[i, 0],
-            prev_v[i, 1],
-            prev_v[i, 2],
+            prev[i, 3],
+            prev[i, 4],
+            prev[i, 5],
             qvel[a],
             qvel[a + 1],
             qvel[a + 2],
@@ -177,7 +189,7 @@ class MujocoEngine(Engine):
         ceiling_m: float = C.CEILING_Z_M,
         *,
         scene_xml: Path = K.SCENE_FLIGHT_XML,
-        batch_size: int = 256,
+        batch_size: int = 128,
     ) -> None:
         super().__init__(timestep_s, ceiling_m)
         if batch_size < 1:
@@ -209,10 +221,9 @@ class MujocoEngine(Engine):
     def _advance(
         self,
         step: int,
-        prev_p: np.ndarray,
-        prev_v: np.ndarray,
+        prev: np.ndarray,
         omega0: np.ndarray,
-        planes: np.ndarray,
+        kicks_planes: np.ndarray,
         stops: np.ndarray,
         done: np.ndarray,
         ended: np.ndarray,
@@ -226,7 +237,7 @@ class MujocoEngine(Engine):
             qpos, qvel, time = d.qpos.copy(), d.qvel.copy(), d.time
             m.opt.timestep = h * ticks / TICKS_PER_STEP
             mujoco.mj_step(m, d)
-            if ticks > 1 and _any_swing(omega0, prev_v, d.qvel, self._dofadr, done):
+            if ticks > 1 and _any_swing(omega0, prev, d.qvel, self._dofadr, done):
                 d.qpos[:], d.qvel[:], d.time = qpos, qvel, time
                 ticks //= 2
                 continue
@@ -234,14 +245,13 @@ class MujocoEngine(Engine):
             _scan_batch(
                 step * h + h * done_ticks / TICKS_PER_STEP,
                 m.opt.timestep,
-                prev_p,
-                prev_v,
+                prev,
                 d.qpos,
                 d.qvel,
                 self._qposadr,
                 self._dofadr,
                 self.ceiling_m,
-                planes,
+                kicks_planes,
                 stops,
                 done,
                 *outputs,
@@ -260,12 +270,10 @@ class MujocoEngine(Engine):
         with _passive_hook(self.model, self._passive):
             for start in range(0, n, self.batch_size):
                 self._fly_batch(kicks, order[start : start + self.batch_size], out, tracks)
-        if tracks is None:
-            return out
-        return FlightResult(**{**out.__dict__, "trajectories": tracks})
+        return out if tracks is None else out.with_trajectories(tracks)
 
     def _fly_batch(self, kicks: Kicks, idx: np.ndarray, out: FlightResult, tracks: list[np.ndarray] | None) -> None:
-        m, d, k, n_slots = self.model, self.data, idx.size, self.batch_size
+        m, d, k, n_slots, h = self.model, self.data, idx.size, self.batch_size, self.timestep_s
         packed = FlightParams.nominal(n_slots, air_density_kgpm3=0.0).packed()
         packed[:k] = kicks.params[idx].packed()
         self._packed[:] = packed
@@ -275,60 +283,41 @@ class MujocoEngine(Engine):
         m.geom_size[self._geom, 0] = packed[:, P_RADIUS]
         mujoco.mj_setConst(m, d)
         mujoco.mj_resetData(m, d)
-        pos = np.zeros((n_slots, 3))
-        vel = np.zeros((n_slots, 3))
-        omega = np.zeros((n_slots, 3))
-        pos[:k], vel[:k], omega[:k] = kicks.pos0_m[idx], kicks.vel0_mps[idx], kicks.omega0_radps[idx]
+        # State rows: position, velocity, world spin; spare slots sit still in a vacuum, marked done.
+        state = np.zeros((n_slots, 9))
+        state[:k] = np.concatenate([kicks.pos0_m[idx], kicks.vel0_mps[idx], kicks.omega0_radps[idx]], axis=1)
         for j in range(3):
-            d.qpos[self._qposadr + j] = pos[:, j]
-            d.qvel[self._dofadr + j] = vel[:, j]
+            d.qpos[self._qposadr + j] = state[:, j]
+            d.qvel[self._dofadr + j] = state[:, 3 + j]
             # The orientation starts at identity, so the body-frame spin equals the world-frame one.
-            d.qvel[self._dofadr + 3 + j] = omega[:, j]
+            d.qvel[self._dofadr + 3 + j] = state[:, 6 + j]
         d.qpos[self._qposadr + 3] = 1.0
         planes = np.zeros((n_slots, kicks.plane_stops.size))
         planes[:k] = kicks.planes_y_m[idx]
         done = np.arange(n_slots) >= k
         ev, pl, tf = np.full(n_slots, -1, np.int8), np.full(n_slots, -1, np.int64), np.zeros(n_slots)
-        end_p, end_v = np.zeros((n_slots, 3)), np.zeros((n_slots, 3))
+        end_x = np.zeros((n_slots, 9))
         cross_t = np.full((n_slots, planes.shape[1]), np.nan)
         cross_p = np.full((n_slots, planes.shape[1], 3), np.nan)
-        prev_p, prev_v = pos.copy(), vel.copy()
-        positions = [pos[:k].copy()] if tracks is not None else []
+        omega0, prev = state[:, 6:9].copy(), state
+        positions = [prev[:k, 0:3].copy()] if tracks is not None else []
         ended = np.full(n_slots, self.max_steps)
-        h = self.timestep_s
         for step in range(self.max_steps):
             self._advance(
-                step,
-                prev_p,
-                prev_v,
-                omega,
-                planes,
-                kicks.plane_stops,
-                done,
-                ended,
-                ev,
-                pl,
-                tf,
-                end_p,
-                end_v,
-                cross_t,
-                cross_p,
+                step, prev, omega0, planes, kicks.plane_stops, done, ended, ev, pl, tf, end_x, cross_t, cross_p
             )
             if tracks is not None:
-                positions.append(prev_p[:k].copy())
+                positions.append(prev[:k, 0:3].copy())
             if done.all():
                 break
         else:
             late = ~done
-            ev[late], tf[late], end_p[late], end_v[late] = Event.TIMEOUT, self.max_steps * h, prev_p[late], prev_v[late]
-        out.event[idx], out.plane[idx], out.t_f_s[idx] = ev[:k], pl[:k], tf[:k]
-        out.end_pos_m[idx], out.end_vel_mps[idx] = end_p[:k], end_v[:k]
+            ev[late], tf[late], end_x[late] = Event.TIMEOUT, self.max_steps * h, prev[late]
+        out.event[idx], out.plane[idx], out.t_f_s[idx], out.end_state[idx] = ev[:k], pl[:k], tf[:k], end_x[:k]
         out.cross_t_s[idx], out.cross_pos_m[idx] = cross_t[:k], cross_p[:k]
         if tracks is not None:
             path = np.stack(positions, axis=1)
             for slot, i in enumerate(idx):
                 steps = int(ended[slot]) + 1
-                times = np.arange(steps) * h
-                head = np.column_stack([times, path[slot, :steps]])
-                tail = np.array([[tf[slot], *end_p[slot]]])
-                tracks[i] = np.vstack([head, tail])
+                head = np.column_stack([np.arange(steps) * h, path[slot, :steps]])
+                tracks[i] = np.vstack([head, [[tf[slot], *end_x[slot, 0:3]]]])

@@ -5,8 +5,8 @@ the spin axis, while its magnitude stays finite: the force law has a kink there,
 fixed RK4 step across it loses its fourth order. Both engines test every step with
 :func:`swings` and redo a step whose lift direction turned by more than ``SWING_RAD`` as two
 halves, recursively, down to ``1 / TICKS_PER_STEP`` of a step (then grow back by doubling):
-the sub-steps shrink to the width of the kink, however sharp. The spin axis is the take-off one: spin decays in magnitude
-only, so its world direction never changes.
+the sub-steps shrink to the width of the kink, however sharp. The spin axis is the take-off
+one: spin decays in magnitude only, so its world direction never changes.
 """
 
 from __future__ import annotations

@@ -1,0 +1,40 @@
+"""Shared fixtures: the two engines (built once per session) and kick generators."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from football_bench.physics import FastEngine, MujocoEngine
+
+
+@pytest.fixture(scope="session")
+def fast_engine() -> FastEngine:
+    return FastEngine()
+
+
+@pytest.fixture(scope="session")
+def mujoco_engine() -> MujocoEngine:
+    return MujocoEngine()
+
+
+@pytest.fixture(scope="session", params=["fast", "mujoco"])
+def engine(request: pytest.FixtureRequest, fast_engine: FastEngine, mujoco_engine: MujocoEngine):
+    return fast_engine if request.param == "fast" else mujoco_engine
+
+
+def action_space_kicks(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Velocities and spins over the whole action space: speed 0-34 m/s in any upward
+    direction, spin 0-62.8 rad/s about any axis."""
+    direction = rng.normal(size=(n, 3))
+    direction[:, 2] = np.abs(direction[:, 2])
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    return direction * rng.uniform(0, 34, (n, 1)), axis * rng.uniform(0, 62.8, (n, 1))
+
+
+def kick(speed: float, elevation_deg: float, azimuth_deg: float = 90.0) -> np.ndarray:
+    """One velocity (1, 3) [m/s] from speed, elevation and azimuth (90 deg = +y)."""
+    el, az = np.radians(elevation_deg), np.radians(azimuth_deg)
+    return speed * np.array([[np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]])
