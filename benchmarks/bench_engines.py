@@ -19,15 +19,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from football_bench.physics import (  # noqa: E402
+from football_bench.physics import (
     DEFAULT_TIMESTEP_S,
     FastEngine,
     FlightParams,
     MujocoEngine,
     sample_kick_mix,
 )
-from football_bench.physics import constants as C  # noqa: E402
-from tests.reference import reference_flight  # noqa: E402
+from football_bench.physics import constants as C
+from tests.reference import reference_flight
 
 
 def numpy_rk4(vel: np.ndarray, spin: np.ndarray, params: FlightParams, h: float = DEFAULT_TIMESTEP_S) -> np.ndarray:

@@ -82,7 +82,7 @@ def test_plane_crossings_within_1cm_of_reference(name, fast_engine, mujoco_engin
     params = FlightParams.sample(rng, n)
     result = engine.fly(pos, vel, spin, params, planes_y_m=planes, plane_stops=[True, True])
     for i in range(n):
-        event, t_f, end = reference_flight(
+        event, _, end = reference_flight(
             pos[i],
             vel[i],
             spin[i],
@@ -92,6 +92,6 @@ def test_plane_crossings_within_1cm_of_reference(name, fast_engine, mujoco_engin
             int(params.ball_type[i]),
             planes=tuple(planes[i]),
         )
-        got = "plane%d" % result.plane[i] if result.event[i] == Event.PLANE else Event(result.event[i]).name.lower()
+        got = f"plane{result.plane[i]}" if result.event[i] == Event.PLANE else Event(result.event[i]).name.lower()
         assert got == event, i
         assert np.linalg.norm(result.end_pos_m[i] - end) < TOLERANCE_M

@@ -203,7 +203,7 @@ def test_planes_stop_or_are_reported(engine):
 
 
 def test_zero_speed_kick_lands_at_once(engine):
-    r = engine.fly(ORIGIN + [[1.0, 2.0, 0.0]], np.zeros((1, 3)), np.array([[0, 0, 30.0]]), FlightParams.nominal(1))
+    r = engine.fly(np.array([[1.0, 2.0, 0.0]]), np.zeros((1, 3)), np.array([[0, 0, 30.0]]), FlightParams.nominal(1))
     assert r.event[0] == Event.GROUND and r.t_f_s[0] == 0.0
     np.testing.assert_array_equal(r.end_pos_m, [[1.0, 2.0, 0.0]])
 
