@@ -1,0 +1,23 @@
+"""football-bench: a MuJoCo football-kick benchmark for immediate-return reinforcement learning.
+
+Importing the package registers the gymnasium ids ``football_bench/Pass-v0`` and
+``football_bench/Chip-v0`` when gymnasium is installed.
+"""
+
+from __future__ import annotations
+
+import os
+
+if not os.environ.get("DISPLAY"):
+    # Headless: MuJoCo picks its GL backend at import, so choose off-screen EGL before that.
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+BENCHMARK_VERSION = 0
+"""SPEC.md's version: task dynamics, rewards, state distributions and the evaluation protocol."""
+
+try:
+    from football_bench.envs import register_envs
+except ImportError:  # gymnasium is an optional dependency (the "rl" extra)
+    pass
+else:
+    register_envs()

@@ -1,0 +1,64 @@
+"""The action of both tasks (SPEC §3): a normalized 6-vector mapped to the ball's take-off
+velocity and spin, and back.
+
+    v = 34 (a0, a1, (a2 + 1) / 2) m/s, scaled down to |v| = 34 if longer   (so v_z >= 0)
+    w = 62.8 (a3, a4, a5) rad/s,      scaled down to |w| = 62.8 if longer
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from football_bench.physics import constants as C
+
+ACTION_DIM = 6
+
+
+def _check(name: str, x: np.ndarray, width: int) -> np.ndarray:
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{name} has shape {np.shape(x)}; expected ({width},) or (n, {width}).")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise ValueError(
+            f"{name}[{row}, {col}] is {arr[row, col]}; actions must be finite (values outside [-1, 1] are clipped)."
+        )
+    return arr
+
+
+def _cap(vectors: np.ndarray, limit: float) -> np.ndarray:
+    norm = np.linalg.norm(vectors, axis=1, keepdims=True)
+    return vectors * np.minimum(1.0, limit / np.maximum(norm, 1e-300))
+
+
+def action_to_kick(action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Normalized actions ``(n, 6)`` (or one ``(6,)``) to take-off velocity [m/s] and spin [rad/s], each ``(n, 3)``."""
+    a = np.clip(_check("action", action, ACTION_DIM), -1.0, 1.0)
+    vel = C.MAX_SPEED_MPS * np.column_stack([a[:, 0], a[:, 1], 0.5 * (a[:, 2] + 1.0)])
+    spin = C.MAX_SPIN_RADPS * a[:, 3:6]
+    return _cap(vel, C.MAX_SPEED_MPS), _cap(spin, C.MAX_SPIN_RADPS)
+
+
+def kick_to_action(vel_mps: np.ndarray, spin_radps: np.ndarray) -> np.ndarray:
+    """The action that gives this kick: the inverse of :func:`action_to_kick` on its range.
+
+    Raises ``ValueError`` for a kick no action gives: speed above 34 m/s, spin above
+    62.8 rad/s, or a downward take-off (v_z < 0).
+    """
+    v = _check("vel_mps", vel_mps, 3)
+    w = _check("spin_radps", spin_radps, 3)
+    if v.shape[0] != w.shape[0]:
+        raise ValueError(f"vel_mps has {v.shape[0]} rows and spin_radps {w.shape[0]}; they must match.")
+    tol = 1e-9
+    for name, arr, limit in (("vel_mps", v, C.MAX_SPEED_MPS), ("spin_radps", w, C.MAX_SPIN_RADPS)):
+        norms = np.linalg.norm(arr, axis=1)
+        if np.any(norms > limit * (1 + tol)):
+            i = int(np.argmax(norms))
+            raise ValueError(f"{name}[{i}] has magnitude {norms[i]:.4g}; the action space reaches {limit}.")
+    if np.any(v[:, 2] < -tol):
+        raise ValueError(f"vel_mps[{int(np.argmin(v[:, 2]))}, 2] < 0: a ball on the ground cannot be kicked downwards.")
+    a = np.column_stack([v[:, 0] / C.MAX_SPEED_MPS, v[:, 1] / C.MAX_SPEED_MPS, 2.0 * v[:, 2] / C.MAX_SPEED_MPS - 1.0])
+    return np.clip(np.column_stack([a, w / C.MAX_SPIN_RADPS]), -1.0, 1.0)

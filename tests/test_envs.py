@@ -1,0 +1,128 @@
+"""The gymnasium and dm_env adapters: the libraries' own checkers, determinism, vector env, info."""
+
+from __future__ import annotations
+
+import unittest
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from dm_env import test_utils
+from gymnasium.utils.env_checker import check_env
+
+import football_bench  # noqa: F401  (registers the ids)
+from football_bench.envs.dm_env_env import KickDmEnv
+from football_bench.envs.gym_env import KickVectorEnv
+
+IDS = ["football_bench/Pass-v0", "football_bench/Chip-v0"]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_check_env(env_id):
+    check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_one_step_episode_and_info(env_id):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=11)
+    assert obs.dtype == np.float32 and env.observation_space.contains(obs)
+    obs2, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert terminated and not truncated
+    np.testing.assert_array_equal(obs, obs2)
+    terms = [v for k, v in info.items() if k.startswith("reward_")]
+    assert sum(terms) == pytest.approx(reward)
+    for key in (
+        "delta",
+        "t_f",
+        "t_s",
+        "event",
+        "end_pos",
+        "is_success",
+        "air_density_kgpm3",
+        "mass_kg",
+        "radius_m",
+        "ball_type",
+    ):
+        assert key in info
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.unwrapped.step(env.action_space.sample())
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_reset_seed_determinism(env_id):
+    def episode(seed):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=seed)
+        env.action_space.seed(seed)
+        return obs, env.step(env.action_space.sample())[1]
+
+    (obs_a, reward_a), (obs_b, reward_b) = episode(4), episode(4)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    assert reward_a == reward_b
+    assert reward_a != episode(5)[1]
+
+
+def test_reset_with_a_given_state():
+    env = gym.make("football_bench/Chip-v0")
+    state = [0.0, -20.0, 0.0, 2.0, 0.0, -10.85, 1.2]
+    obs, _ = env.reset(seed=0, options={"state": state})
+    np.testing.assert_allclose(obs, state, rtol=1e-6)
+    with pytest.raises(ValueError, match="must be 1, 2 or 3"):
+        env.reset(options={"state": [0.0, -20.0, 0.0, 5.0, 0.0, -10.85, 1.2]})
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_native_vector_env(env_id):
+    envs = gym.make_vec(env_id, num_envs=64, vectorization_mode="vector_entry_point")
+    assert isinstance(envs.unwrapped, KickVectorEnv)
+    obs, _ = envs.reset(seed=3)
+    assert obs.shape == (64, envs.single_observation_space.shape[0])
+    actions = envs.action_space.sample()
+    next_obs, reward, terminated, truncated, info = envs.step(actions)
+    assert reward.shape == (64,) and terminated.all() and not truncated.any()
+    np.testing.assert_array_equal(info["final_obs"], obs)
+    assert not np.array_equal(next_obs, obs)  # same-step autoreset: already the next states
+    np.testing.assert_allclose(sum(v for k, v in info.items() if k.startswith("reward_")), reward)
+    again = gym.make_vec(env_id, num_envs=64, vectorization_mode="vector_entry_point")
+    again.reset(seed=3)
+    np.testing.assert_array_equal(again.step(actions)[1], reward)
+
+
+def test_vector_env_rejects_bad_actions():
+    envs = gym.make_vec("football_bench/Pass-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    envs.reset(seed=0)
+    bad = np.zeros((4, 6), dtype=np.float32)
+    bad[2, 5] = np.nan
+    with pytest.raises(ValueError, match=r"action\[2, 5\] is nan"):
+        envs.step(bad)
+
+
+class PassDmEnvTest(test_utils.EnvironmentTestMixin, unittest.TestCase):
+    def make_object_under_test(self):
+        return KickDmEnv("pass", seed=0)
+
+
+class ChipDmEnvTest(test_utils.EnvironmentTestMixin, unittest.TestCase):
+    def make_object_under_test(self):
+        return KickDmEnv("chip", seed=0)
+
+
+def test_dm_env_episode_is_one_step_with_zero_discount():
+    env = KickDmEnv("pass", seed=1)
+    first = env.reset()
+    assert first.first() and first.reward is None
+    last = env.step(np.zeros(6, dtype=np.float32))
+    assert last.last() and last.discount == 0.0 and isinstance(last.reward, float)
+    assert sum(v for k, v in env.last_info.items() if k.startswith("reward_")) == pytest.approx(last.reward)
+    assert env.step(np.zeros(6, dtype=np.float32)).first()  # a step after LAST starts a new episode
+
+
+def test_gym_render_rgb_array():
+    env = gym.make("football_bench/Chip-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    before = env.render()
+    env.step(np.array([0.0, 16 / 34, 2 * 8 / 34 - 1, 0, 0, 0], dtype=np.float32))
+    after = env.render()
+    assert before.shape == after.shape == (480, 640, 3) and before.dtype == np.uint8
+    assert before.std() > 5 and not np.array_equal(before, after)

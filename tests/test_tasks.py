@@ -1,0 +1,299 @@
+"""Tasks: the action mapping, rewards against hand-computed values for every branch, events
+with hand-placed kicks, state samplers, and the batched API."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from football_bench.physics import Event, FlightParams, FlightResult
+from football_bench.physics.flight import empty_result
+from football_bench.tasks import (
+    ChipTask,
+    PassTask,
+    TaskEvent,
+    action_to_kick,
+    get_task,
+    kick_to_action,
+)
+
+PASS, CHIP = PassTask(), ChipTask()
+
+
+def synthetic(
+    end: list[float], t_f: float, event: Event, wall: tuple[float, list[float]] | None = None
+) -> FlightResult:
+    """A hand-made one-flight result: how the engine would report it."""
+    r = empty_result(1, 2)
+    r.end_state[0, :3], r.t_f_s[0], r.event[0] = end, t_f, event
+    r.plane[0] = 1 if event == Event.PLANE else -1
+    if wall is not None:
+        r.cross_t_s[0, 0], r.cross_pos_m[0, 0] = wall[0], wall[1]
+    return r
+
+
+def one(task, state, result):
+    out = task.outcome(np.array([state], dtype=float), result, FlightParams.nominal(1))
+    return out, float(out.reward[0])
+
+
+# --- the action mapping (SPEC §3) -----------------------------------------------------------
+
+
+def test_action_mapping_centre_and_caps():
+    vel, spin = action_to_kick(np.zeros(6))
+    np.testing.assert_allclose(vel, [[0, 0, 17.0]])
+    np.testing.assert_allclose(spin, [[0, 0, 0]])
+    vel, spin = action_to_kick(np.ones((1, 6)))
+    assert np.linalg.norm(vel) == pytest.approx(34.0) and np.linalg.norm(spin) == pytest.approx(62.8)
+    np.testing.assert_allclose(vel[0] / np.linalg.norm(vel), np.ones(3) / math.sqrt(3))
+    np.testing.assert_allclose(action_to_kick(np.full(6, 5.0))[0], vel)  # clipped to [-1, 1] first
+    assert action_to_kick(-np.ones(6))[0][0, 2] == 0.0  # never downwards
+
+
+def test_action_inverse_round_trip():
+    rng = np.random.default_rng(0)
+    vel, spin = action_to_kick(rng.uniform(-1, 1, (500, 6)))
+    back = action_to_kick(kick_to_action(vel, spin))
+    np.testing.assert_allclose(back[0], vel, atol=1e-12)
+    np.testing.assert_allclose(back[1], spin, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: action_to_kick(np.array([0, 0, np.nan, 0, 0, 0])), r"action\[0, 2\] is nan"),
+        (lambda: action_to_kick(np.array([[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, np.inf, 0]])), r"action\[1, 4\] is inf"),
+        (lambda: action_to_kick(np.zeros(5)), r"expected \(6,\) or \(n, 6\)"),
+        (lambda: kick_to_action(np.array([[0, 0, 35.0]]), np.zeros((1, 3))), "reaches 34"),
+        (lambda: kick_to_action(np.array([[0, 10, -1.0]]), np.zeros((1, 3))), "cannot be kicked downwards"),
+    ],
+)
+def test_bad_actions_raise(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()
+
+
+# --- Pass-v0 rewards (eq. 41) ---------------------------------------------------------------
+
+
+def test_pass_reward_by_hand_fast_landing():
+    # Ball from (0, -20), runner at 6 m/s along +x, lands at (3, 0.5) after 1 s: destination (6, 0, 0).
+    out, reward = one(PASS, [0, -20, 0, 6, 0], synthetic([3.0, 0.5, 0.0], 1.0, Event.GROUND))
+    delta = math.sqrt(3**2 + 0.5**2) / math.sqrt(20**2 + 6**2)
+    assert out.delta[0] == pytest.approx(delta)
+    assert out.t_s_spm[0] == pytest.approx(0.05)  # below t_0 = 0.055: full time reward
+    assert reward == pytest.approx(14 / 9 * (1 - delta**0.4) + 4 / 9)
+    assert out.event[0] == TaskEvent.GROUND and not out.success[0]
+
+
+def test_pass_reward_by_hand_slow_and_successful():
+    # Runner along +y at 5 m/s; lands 0.3 m from the destination (0, 10, 0) after 2 s.
+    out, reward = one(PASS, [0, -20, 0, 0, 5], synthetic([0.3, 10.0, 0.0], 2.0, Event.GROUND))
+    delta, t_s = 0.3 / 30.0, 2.0 / 20.0
+    assert reward == pytest.approx(14 / 9 * (1 - delta**0.4) + 4 / 9 * (1 - (t_s - 0.055) ** 0.15))
+    assert out.success[0]
+    assert out.terms["accuracy"][0] + out.terms["time"][0] == pytest.approx(reward)
+
+
+def test_pass_reward_by_hand_ceiling():
+    # Into the ceiling at (2, -5, 12) after 0.8 s; runner along +y at 5 m/s: destination (0, 4, 0).
+    out, reward = one(PASS, [0, -20, 0, 0, 5], synthetic([2.0, -5.0, 12.0], 0.8, Event.CEILING))
+    delta = math.sqrt(2**2 + 9**2 + 12**2) / 24.0
+    assert reward == pytest.approx(14 / 9 * (1 - delta**0.4) + 4 / 9)
+    assert out.event[0] == TaskEvent.CEILING and not out.success[0]
+
+
+# --- Chip-v0 rewards (eqs. 45-49) -----------------------------------------------------------
+
+CHIP_STATE = [0.0, -20.0, 0.0, 2.0, 0.0, -10.85, 1.2]
+D_D = math.sqrt(20**2 + 1.22**2)
+
+
+def chip_state(dr: float) -> list[float]:
+    return [*CHIP_STATE[:3], dr, *CHIP_STATE[4:]]
+
+
+def test_chip_eq45_ground_and_ceiling():
+    _, reward = one(CHIP, CHIP_STATE, synthetic([1.0, -5.0, 0.0], 1.0, Event.GROUND))
+    assert reward == pytest.approx(-2 * math.sqrt(1 + 25 + 1.22**2) / D_D)
+    _, reward = one(CHIP, CHIP_STATE, synthetic([0.0, -8.0, 12.0], 0.7, Event.CEILING))
+    assert reward == pytest.approx(-2 * math.sqrt(64 + 10.78**2) / D_D)
+
+
+@pytest.mark.parametrize(
+    ("dr", "cross", "expected"),
+    [
+        (1, [1.0, -10.85, 1.5], -0.17 * (1.0 - 0.0 + 3)),  # dr 1, x_f >= x_w - 3
+        (2, [4.5, -10.85, 1.0], -0.17 * (4.5 - 3) - 0.5),  # dr 2, beside (also below the top)
+        (2, [-1.0, -10.85, 2.0], -0.21 * (2.4 - 2.0)),  # dr 2, under the top
+        (3, [-2.0, -10.85, 3.0], -0.17 * (0 + 3 + 2.0)),  # dr 3, x_f <= x_w + 3
+    ],
+)
+def test_chip_eq46_every_wall_branch(dr, cross, expected):
+    # The engine flew on to the goal plane; the task ends the flight at the breaching crossing.
+    result = synthetic([0.0, 0.0, 1.0], 1.2, Event.PLANE, wall=(0.6, cross))
+    out, reward = one(CHIP, chip_state(dr), result)
+    assert out.event[0] == TaskEvent.WALL
+    assert reward == pytest.approx(expected)
+    assert out.t_f_s[0] == 0.6 and out.end_pos_m[0, 0] == cross[0]
+
+
+@pytest.mark.parametrize(
+    ("end", "t_f", "r23a", "success"),
+    [
+        ([5.0, 0.0, 1.0], 1.0, -0.068 * 5.0 + 0.75, False),  # wide: |x_f - x_d| > 3.66
+        ([1.0, 0.0, 3.0], 1.0, -0.14 * (3.0 - 1.22) + 1.1708, False),  # over the bar
+        ([1.0, 0.0, 1.0], 1.0, -0.26 * math.sqrt(1 + 0.22**2) + 3, True),  # in the frame
+        ([1.0, 0.0, 1.0], 2.0, -0.26 * math.sqrt(1 + 0.22**2) + 3, True),  # slow: time term < 1
+    ],
+)
+def test_chip_eq47_48_goal_plane_branches(end, t_f, r23a, success):
+    out, reward = one(CHIP, CHIP_STATE, synthetic(end, t_f, Event.PLANE, wall=(0.5, [0.0, -10.85, 3.0])))
+    t_s = t_f / D_D
+    r23b = 1 - max(t_s - 0.055, 0) ** 0.15
+    assert out.event[0] == TaskEvent.GOAL_PLANE
+    assert reward == pytest.approx(0.5 * r23a + 0.5 * r23b)
+    assert out.success[0] == success
+    assert sum(v[0] for v in out.terms.values()) == pytest.approx(reward)
+
+
+def test_chip_crossing_that_meets_dr_flies_on():
+    for dr, cross in [(1, [-3.5, -10.85, 1.0]), (2, [0.0, -10.85, 2.5]), (3, [3.5, -10.85, 1.0])]:
+        out, _ = one(CHIP, chip_state(dr), synthetic([0.0, 0.0, 1.0], 1.0, Event.PLANE, wall=(0.5, cross)))
+        assert out.event[0] == TaskEvent.GOAL_PLANE and out.success[0]
+
+
+# --- events with hand-placed kicks (real flights) -------------------------------------------
+
+
+def fly_kick(task, state, vel, n=30, seed=0):
+    action = kick_to_action(np.array([vel], dtype=float), np.zeros((1, 3)))
+    out, _ = task.fly(np.array([state], dtype=float), action, np.random.default_rng(seed), repeats=n)
+    return out
+
+
+@pytest.mark.parametrize(
+    ("vel", "dr", "event", "success"),
+    [
+        ((0, 16, 8), 2, "goal_plane", True),  # over the wall, under the bar
+        ((0, 16, 8), 1, "wall", False),  # the same kick over the top breaks dr = 1
+        ((0, 16, 8), 3, "wall", False),  # ... and dr = 3
+        ((0, 18, 10), 2, "goal_plane", False),  # over the bar
+        ((10, 20, 7), 3, "goal_plane", False),  # past the wall's +x side, then wide
+        ((10, 20, 7), 1, "wall", False),  # the same kick on the wrong side
+        ((10, 20, 7), 2, "wall", False),  # beside the wall is a breach of dr = 2
+        ((0, 18, 4), 2, "wall", False),  # into the wall
+        ((0, 14, 8), 2, "ground", False),  # drops short of the goal line
+    ],
+)
+def test_chip_hand_placed_kicks(vel, dr, event, success):
+    out = fly_kick(CHIP, chip_state(dr), vel)
+    assert set(out.event_names()[0]) == {event}
+    assert np.all(out.success[0] == success)
+
+
+def aim_pass(state: np.ndarray, elevation_deg: float = 20.0) -> np.ndarray:
+    """A kick that reaches the runner under nominal parameters: aim at where the runner
+    will be, fly, and correct speed and aim point until the landing meets the destination."""
+    from football_bench.physics import FastEngine
+
+    engine, p0, vm = FastEngine(), state[:3], state[3:5]
+    t_f, speed = 1.0, 20.0
+    el = math.radians(elevation_deg)
+    for _ in range(30):
+        dest = np.array([*(vm * t_f), 0.0])
+        d = dest - p0
+        az = math.atan2(d[1], d[0])
+        vel = speed * np.array([[math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]])
+        r = engine.fly(p0[None], vel, np.zeros((1, 3)), FlightParams.nominal(1))
+        t_f = float(r.t_f_s[0])
+        carry = np.linalg.norm(r.end_pos_m[0, :2] - p0[:2])
+        speed *= math.sqrt(np.linalg.norm(d[:2]) / carry)
+    return vel[0]
+
+
+@pytest.mark.parametrize(("vm", "label"), [((0, 6), "away"), ((0, -4), "toward"), ((6, 0), "across")])
+def test_pass_to_a_moving_runner(vm, label):
+    state = np.array([0.0, -20.0, 0.0, *vm])
+    vel = aim_pass(state)
+    out = fly_kick(PASS, state, vel, n=20)
+    dest = np.column_stack([vm[0] * out.t_f_s[0], vm[1] * out.t_f_s[0]])
+    miss = np.linalg.norm(out.end_pos_m[0, :, :2] - dest, axis=1)
+    np.testing.assert_allclose(out.delta[0], miss / np.linalg.norm(np.array([0, -20]) - dest, axis=1))
+    assert np.mean(out.success[0]) > 0.5, label
+    # The same kick to a runner who does not run misses by the runner's run.
+    still = fly_kick(PASS, np.array([0.0, -20.0, 0.0, 0.0, 0.0]), vel, n=5)
+    assert not still.success.any()
+
+
+# --- state samplers -------------------------------------------------------------------------
+
+
+def test_pass_states_in_range_and_seeded():
+    s = PASS.sample_states(np.random.default_rng(1), 100_000)
+    d = np.linalg.norm(s[:, :2], axis=1)
+    speed = np.linalg.norm(s[:, 3:5], axis=1)
+    assert 5.0 <= d.min() < 5.01 and 29.99 < d.max() <= 30.0
+    assert speed.max() <= 10.0 and np.all(s[:, 2] == 0)
+    assert np.mean(speed < 10 / math.sqrt(2)) == pytest.approx(0.5, abs=0.01)  # uniform over the disc
+    np.testing.assert_array_equal(s[:10], PASS.sample_states(np.random.default_rng(1), 10))
+
+
+def test_chip_states_in_range_and_seeded():
+    s = CHIP.sample_states(np.random.default_rng(2), 100_000)
+    ball, wall = s[:, :2], s[:, 4:6]
+    dist = np.linalg.norm(wall - ball, axis=1)
+    assert np.all((-20 <= s[:, 0]) & (s[:, 0] <= 20) & (-25 <= s[:, 1]) & (s[:, 1] <= -15))
+    assert 9.15 <= dist.min() < 9.16 and 10.99 < dist.max() <= 11.0
+    # On the segment from the ball to (0, 0): collinear, and between them.
+    cross = ball[:, 0] * wall[:, 1] - ball[:, 1] * wall[:, 0]
+    assert np.abs(cross).max() < 1e-9
+    assert np.all(np.linalg.norm(wall, axis=1) < np.linalg.norm(ball, axis=1))
+    assert np.all((s[:, 1] < s[:, 5]) & (s[:, 5] < 0))  # the wall plane lies between ball and goal line
+    assert set(np.unique(s[:, 3])) == {1.0, 2.0, 3.0} and np.all(s[:, 6] == 1.2)
+    np.testing.assert_array_equal(s[:10], CHIP.sample_states(np.random.default_rng(2), 10))
+
+
+# --- the batched API ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["pass", "chip"])
+def test_batched_fly_shapes_and_determinism(name):
+    task = get_task(name)
+    rng = np.random.default_rng(5)
+    states = task.sample_states(rng, 7)
+    actions = rng.uniform(-1, 1, (7, 6))
+    a, flights = task.fly(states, actions, np.random.default_rng(9), repeats=3)
+    b, _ = task.fly(states, actions, np.random.default_rng(9), repeats=3)
+    assert a.reward.shape == a.success.shape == a.t_f_s.shape == a.t_s_spm.shape == (7, 3)
+    assert a.end_pos_m.shape == (7, 3, 3) and a.params["mass_kg"].shape == (7, 3) and len(flights) == 21
+    np.testing.assert_array_equal(a.reward, b.reward)
+    np.testing.assert_allclose(sum(a.terms.values()), a.reward)
+    assert len(np.unique(a.params["mass_kg"])) == 21  # fresh parameters for every flight
+
+
+@pytest.mark.parametrize("name", ["pass", "chip"])
+def test_batched_fly_on_the_mujoco_engine_matches_fast(name):
+    task = get_task(name)
+    rng = np.random.default_rng(3)
+    states, actions = task.sample_states(rng, 20), rng.uniform(-1, 1, (20, 6))
+    fast, _ = task.fly(states, actions, np.random.default_rng(1), repeats=2, engine="fast")
+    mj, _ = task.fly(states, actions, np.random.default_rng(1), repeats=2, engine="mujoco")
+    np.testing.assert_array_equal(fast.event, mj.event)
+    np.testing.assert_allclose(fast.end_pos_m, mj.end_pos_m, atol=1e-3)
+
+
+def test_task_input_errors():
+    with pytest.raises(ValueError, match=r"expected \(n, 5\)"):
+        PASS.fly(np.zeros((2, 4)), np.zeros((2, 6)), np.random.default_rng())
+    with pytest.raises(ValueError, match="3 actions for 2 states"):
+        PASS.fly(np.zeros((2, 5)) + [0, -10, 0, 0, 0], np.zeros((3, 6)), np.random.default_rng())
+    with pytest.raises(ValueError, match="dr .* must be 1, 2 or 3"):
+        CHIP.fly(np.array([chip_state(4)]), np.zeros((1, 6)), np.random.default_rng())
+    with pytest.raises(ValueError, match="v_mx is nan"):
+        PASS.check_states(np.array([[0, -10, 0, np.nan, 0]]))
+    with pytest.raises(ValueError, match="unknown task 'shoot'"):
+        get_task("shoot")
