@@ -17,9 +17,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import football_bench  # noqa: E402,F401
-from football_bench.physics import FlightParams  # noqa: E402
-from football_bench.tasks import action_to_kick, get_task  # noqa: E402
+import football_bench  # noqa: F401
+from football_bench.physics import FlightParams
+from football_bench.tasks import action_to_kick, get_task
 
 
 def best_of(fn, repeats: int) -> float:

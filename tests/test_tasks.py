@@ -291,7 +291,7 @@ def test_task_input_errors():
         PASS.fly(np.zeros((2, 4)), np.zeros((2, 6)), np.random.default_rng())
     with pytest.raises(ValueError, match="3 actions for 2 states"):
         PASS.fly(np.zeros((2, 5)) + [0, -10, 0, 0, 0], np.zeros((3, 6)), np.random.default_rng())
-    with pytest.raises(ValueError, match="dr .* must be 1, 2 or 3"):
+    with pytest.raises(ValueError, match=r"dr .* must be 1, 2 or 3"):
         CHIP.fly(np.array([chip_state(4)]), np.zeros((1, 6)), np.random.default_rng())
     with pytest.raises(ValueError, match="v_mx is nan"):
         PASS.check_states(np.array([[0, -10, 0, np.nan, 0]]))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -27,7 +27,7 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
     ``ChipEnv`` for the two tasks' pages and ``docs/tasks.md`` for the equations.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, task: Task | str, engine: Engine | str = "fast", render_mode: str | None = None) -> None:
         self.task = get_task(task) if isinstance(task, str) else task
@@ -153,7 +153,7 @@ class KickVectorEnv(gym.vector.VectorEnv):
     and every other ``info`` entry is an array over the sub-environments.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
     def __init__(self, task: Task | str, num_envs: int = 1, engine: Engine | str = "fast") -> None:
         if num_envs < 1:
