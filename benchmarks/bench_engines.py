@@ -27,7 +27,7 @@ from football_bench.physics import (
     sample_kick_mix,
 )
 from football_bench.physics import constants as C
-from tests.reference import reference_flight
+from tests.reference import reference_flights
 
 
 def numpy_rk4(vel: np.ndarray, spin: np.ndarray, params: FlightParams, h: float = DEFAULT_TIMESTEP_S) -> np.ndarray:
@@ -114,20 +114,7 @@ def main() -> None:
     mj_rate, mj_res = rate(lambda: mj.fly(pos[:n_mj], vel[:n_mj], spin[:n_mj], params[:n_mj]), n_mj, repeats=1)
 
     m = min(args.check, n_np, n_mj)
-    ref = np.array(
-        [
-            reference_flight(
-                pos[i],
-                vel[i],
-                spin[i],
-                params.air_density_kgpm3[i],
-                params.mass_kg[i],
-                params.radius_m[i],
-                int(params.ball_type[i]),
-            )[2]
-            for i in range(m)
-        ]
-    )
+    ref = np.array([r[2] for r in reference_flights(pos[:m], vel[:m], spin[:m], params[:m])])
 
     def err(end: np.ndarray) -> str:
         e = np.linalg.norm(end[:m] - ref, axis=1)

@@ -108,3 +108,22 @@ def reference_flight(
     if end is None:
         return "timeout", t_end, sol.y[:3, -1]
     return levels[end][0], float(t_end), sol.sol(t_end)[:3]
+
+
+def reference_flights(
+    pos0: np.ndarray, vel0: np.ndarray, omega0: np.ndarray, params, planes: np.ndarray | None = None
+) -> list[tuple[str, float, np.ndarray]]:
+    """:func:`reference_flight` for every row, with per-flight ``FlightParams`` and planes."""
+    return [
+        reference_flight(
+            pos0[i],
+            vel0[i],
+            omega0[i],
+            params.air_density_kgpm3[i],
+            params.mass_kg[i],
+            params.radius_m[i],
+            int(params.ball_type[i]),
+            planes=() if planes is None else tuple(planes[i]),
+        )
+        for i in range(len(params))
+    ]

@@ -8,7 +8,7 @@ import pytest
 
 from football_bench.physics import Event, FlightParams
 from tests.conftest import action_space_kicks
-from tests.reference import reference_flight
+from tests.reference import reference_flights
 
 TOLERANCE_M = 0.01
 N_KICKS = 1000
@@ -31,18 +31,7 @@ def kicks_and_reference():
     n = vel.shape[0]
     pos = np.zeros((n, 3))
     params = FlightParams.sample(rng, n)
-    ref = [
-        reference_flight(
-            pos[i],
-            vel[i],
-            spin[i],
-            params.air_density_kgpm3[i],
-            params.mass_kg[i],
-            params.radius_m[i],
-            int(params.ball_type[i]),
-        )
-        for i in range(n)
-    ]
+    ref = reference_flights(pos, vel, spin, params)
     return pos, vel, spin, params, ref
 
 
@@ -81,17 +70,7 @@ def test_plane_crossings_within_1cm_of_reference(name, fast_engine, mujoco_engin
     planes = np.column_stack([pos[:, 1] + rng.uniform(9.15, 11.0, n), np.zeros(n)])
     params = FlightParams.sample(rng, n)
     result = engine.fly(pos, vel, spin, params, planes_y_m=planes, plane_stops=[True, True])
-    for i in range(n):
-        event, _, end = reference_flight(
-            pos[i],
-            vel[i],
-            spin[i],
-            params.air_density_kgpm3[i],
-            params.mass_kg[i],
-            params.radius_m[i],
-            int(params.ball_type[i]),
-            planes=tuple(planes[i]),
-        )
+    for i, (event, _, end) in enumerate(reference_flights(pos, vel, spin, params, planes)):
         got = f"plane{result.plane[i]}" if result.event[i] == Event.PLANE else Event(result.event[i]).name.lower()
         assert got == event, i
         assert np.linalg.norm(result.end_pos_m[i] - end) < TOLERANCE_M
