@@ -21,3 +21,10 @@ except ImportError:  # gymnasium is an optional dependency (the "rl" extra)
     pass
 else:
     register_envs()
+
+
+def evaluate(agent, task, **kwargs):
+    """Evaluate an in-memory agent under SPEC §7; see :func:`football_bench.evaluation.evaluate`."""
+    from football_bench.evaluation import evaluate as _evaluate
+
+    return _evaluate(agent, task, **kwargs)

@@ -1,0 +1,166 @@
+"""The submission contract: what an agent is, how a file provides one, and the checks on it.
+
+An agent file defines ``Agent``. The harness constructs it as ``Agent(spec)`` with a
+:class:`TaskSpec`, may call ``reset(seed)``, then calls ``act(obs)`` on batches of
+observations ``(n, obs_dim)`` float32 and expects actions ``(n, 6)`` of a floating dtype in
+[-1, 1], the same for the same observations. The agent never builds the environment.
+See ``docs/submitting.md``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import sys
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from football_bench import BENCHMARK_VERSION
+from football_bench.tasks import ACTION_DIM, Task
+
+
+class AgentError(Exception):
+    """An agent broke the contract; the message says what and what to do."""
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """What an agent is told about its task."""
+
+    task_id: str
+    """Versioned task id, e.g. ``"Pass-v0"``."""
+    obs_names: tuple[str, ...]
+    obs_low: np.ndarray
+    obs_high: np.ndarray
+    action_dim: int
+    benchmark_version: int
+
+    @property
+    def observation_space(self):
+        """The observation space as a gymnasium ``Box`` (needs gymnasium)."""
+        from gymnasium import spaces
+
+        return spaces.Box(self.obs_low.astype(np.float32), self.obs_high.astype(np.float32), dtype=np.float32)
+
+    @property
+    def action_space(self):
+        """The action space as a gymnasium ``Box`` (needs gymnasium)."""
+        from gymnasium import spaces
+
+        return spaces.Box(-1.0, 1.0, (self.action_dim,), dtype=np.float32)
+
+    @property
+    def task_name(self) -> str:
+        return self.task_id.split("-")[0].lower()
+
+
+def task_spec(task: Task) -> TaskSpec:
+    return TaskSpec(task.id, task.obs_names, task.obs_low.copy(), task.obs_high.copy(), ACTION_DIM, BENCHMARK_VERSION)
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """A benchmark agent. ``reset(seed)`` is optional."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Actions ``(n, 6)`` in [-1, 1] for observations ``(n, obs_dim)``; deterministic."""
+        ...
+
+
+@dataclass(frozen=True)
+class LoadedAgent:
+    agent: Agent
+    name: str
+    path: Path
+    sha256: str
+
+
+def _where(path: Path) -> str:
+    return str(path)
+
+
+def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
+    """Import the agent file at ``path`` and construct its ``Agent(spec)``."""
+    path = Path(path)
+    if not path.is_file():
+        raise AgentError(f"{path}: no such agent file. Pass the path of a Python file that defines `class Agent`.")
+    source = path.read_bytes()
+    module_name = f"football_bench_agent_{hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]}"
+    try:
+        compile(source, str(path), "exec")
+    except SyntaxError as exc:
+        raise AgentError(f"{path}:{exc.lineno}: syntax error: {exc.msg}. Fix the file so that Python can import it.")
+    module_spec = importlib.util.spec_from_file_location(module_name, path)
+    module = importlib.util.module_from_spec(module_spec)
+    sys.modules[module_name] = module
+    sys.path.insert(0, str(path.resolve().parent))
+    try:
+        module_spec.loader.exec_module(module)
+    except Exception as exc:
+        raise AgentError(f"{path}: importing the file raised {_describe(exc)}. Fix the import so the file loads.")
+    finally:
+        sys.path.pop(0)
+    cls = getattr(module, "Agent", None)
+    if cls is None or not callable(cls):
+        raise AgentError(
+            f"{path}: defines no `Agent`. Add `class Agent:` with `__init__(self, spec)` and "
+            "`act(self, obs) -> actions (n, 6)`; see docs/submitting.md."
+        )
+    try:
+        agent = cls(spec)
+    except Exception as exc:
+        raise AgentError(
+            f"{path}: `Agent(spec)` raised {_describe(exc)}. The constructor must succeed for {spec.task_id}."
+        )
+    if not callable(getattr(agent, "act", None)):
+        raise AgentError(f"{path}: `Agent` has no `act(obs)` method. Add one that returns actions (n, 6).")
+    name = str(getattr(agent, "name", path.stem))
+    return LoadedAgent(agent, name, path, hashlib.sha256(source).hexdigest())
+
+
+def _describe(exc: BaseException) -> str:
+    frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+    at = f" at {Path(frame.filename).name}:{frame.lineno}" if frame else ""
+    return f"{type(exc).__name__}: {exc}{at}"
+
+
+def call_act(agent: Agent, obs: np.ndarray, where: str) -> np.ndarray:
+    """``agent.act(obs)`` checked against the contract; a broken answer raises :class:`AgentError`."""
+    n = obs.shape[0]
+    try:
+        actions = agent.act(obs.astype(np.float32))
+    except Exception as exc:
+        raise AgentError(f"{where}: `act` raised {_describe(exc)} on a batch of {n} observations.") from exc
+    if not isinstance(actions, np.ndarray):
+        raise AgentError(f"{where}: `act` returned {type(actions).__name__}; return a numpy array of shape ({n}, 6).")
+    if actions.shape != (n, ACTION_DIM):
+        raise AgentError(f"{where}: `act` returned shape {actions.shape} for {n} observations; expected ({n}, 6).")
+    if not np.issubdtype(actions.dtype, np.floating):
+        raise AgentError(f"{where}: `act` returned dtype {actions.dtype}; return float32 or float64 actions.")
+    bad = ~np.isfinite(actions)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise AgentError(f"{where}: `act` returned {actions[row, col]} at [{row}, {col}]; every action must be finite.")
+    out = np.abs(actions) > 1.0
+    if out.any():
+        row, col = np.argwhere(out)[0]
+        raise AgentError(
+            f"{where}: `act` returned {actions[row, col]:.6g} at [{row}, {col}], outside [-1, 1]; "
+            "clip or squash (e.g. tanh) the actions."
+        )
+    return actions.astype(np.float64)
+
+
+def check_deterministic(agent: Agent, obs: np.ndarray, first: np.ndarray, where: str) -> None:
+    """``act`` must give the same actions for the same observations."""
+    again = call_act(agent, obs, where)
+    if not np.array_equal(first, again):
+        row = int(np.argmax(np.any(first != again, axis=1)))
+        raise AgentError(
+            f"{where}: `act` is not deterministic: two calls on the same observations differ (first at row {row}). "
+            "Seed any randomness in `reset(seed)` or derive it from the observation."
+        )
