@@ -79,10 +79,6 @@ class LoadedAgent:
     sha256: str
 
 
-def _where(path: Path) -> str:
-    return str(path)
-
-
 def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
     """Import the agent file at ``path`` and construct its ``Agent(spec)``."""
     path = Path(path)
@@ -93,7 +89,9 @@ def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
     try:
         compile(source, str(path), "exec")
     except SyntaxError as exc:
-        raise AgentError(f"{path}:{exc.lineno}: syntax error: {exc.msg}. Fix the file so that Python can import it.")
+        raise AgentError(
+            f"{path}:{exc.lineno}: syntax error: {exc.msg}. Fix the file so that Python can import it."
+        ) from None
     module_spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(module_spec)
     sys.modules[module_name] = module
@@ -101,7 +99,9 @@ def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
     try:
         module_spec.loader.exec_module(module)
     except Exception as exc:
-        raise AgentError(f"{path}: importing the file raised {_describe(exc)}. Fix the import so the file loads.")
+        raise AgentError(
+            f"{path}: importing the file raised {_describe(exc)}. Fix the import so the file loads."
+        ) from exc
     finally:
         sys.path.pop(0)
     cls = getattr(module, "Agent", None)
@@ -115,7 +115,7 @@ def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
     except Exception as exc:
         raise AgentError(
             f"{path}: `Agent(spec)` raised {_describe(exc)}. The constructor must succeed for {spec.task_id}."
-        )
+        ) from exc
     if not callable(getattr(agent, "act", None)):
         raise AgentError(f"{path}: `Agent` has no `act(obs)` method. Add one that returns actions (n, 6).")
     name = str(getattr(agent, "name", path.stem))

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from football_bench import BENCHMARK_VERSION
 from football_bench.constants import REPO_ROOT
-from football_bench.evaluation.contract import Agent, AgentError, call_act, check_deterministic, task_spec
+from football_bench.evaluation.contract import Agent, AgentError, call_act, check_deterministic
 from football_bench.evaluation.protocol import (
     N_R50_STATES,
     N_RELIABILITY_FLIGHTS,
