@@ -6,7 +6,7 @@
   <option timestep="0.02" integrator="RK4" gravity="0 0 -9.81" density="0" viscosity="0"/>
   <visual>
     <global offwidth="1280" offheight="720"/>
-    <quality shadowsize="4096"/>
+    <quality shadowsize="2048"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
   </visual>
   <asset>

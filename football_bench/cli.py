@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from collections.abc import Sequence
@@ -69,9 +70,61 @@ def _evaluate(args: argparse.Namespace) -> int:
         if args.plots is not None:
             from football_bench.plots import evaluation_plots
 
-            for written in evaluation_plots(loaded.agent, task, result, args.plots, seed=seed, engine=args.engine):
+            for written in evaluation_plots(task, result, args.plots):
                 print(f"plot written to {written}")
         print()
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from football_bench.algorithms.irrl import IRRLConfig
+    from football_bench.algorithms.train import train_irrl
+
+    overrides = {
+        "seed": args.seed,
+        "total_samples": args.total_samples,
+        "time_budget_s": args.time_budget,
+        "repeats": args.k,
+        "target_networks": True if args.target_networks else None,
+    }
+    config = (
+        IRRLConfig.from_toml(args.config, **overrides)
+        if args.config
+        else IRRLConfig.for_task(args.task, args.setting, **overrides)
+    )
+    if config.task != args.task:
+        raise ValueError(f"{args.config} is a config for {config.task!r}, not {args.task!r}.")
+    out = args.out or Path("runs") / f"{args.algorithm}-{args.task}-{config.setting}-seed{config.seed}"
+    summary = train_irrl(config, out, resume=args.resume, progress=not args.quiet)
+    print(json.dumps(summary, indent=1))
+    print(f"run written to {out}")
+    return 0
+
+
+def _render(args: argparse.Namespace) -> int:
+    from football_bench.evaluation import load_agent, task_spec
+    from football_bench.render import render_kicks, write_media
+    from football_bench.tasks import get_task
+
+    task = get_task(args.task)
+    loaded = load_agent(args.agent, task_spec(task))
+    start = time.perf_counter()
+    frames = render_kicks(
+        task,
+        loaded.agent,
+        loaded.name,
+        seed=args.seed,
+        n_states=args.states,
+        camera=args.camera,
+        width=args.width,
+        height=args.height,
+    )
+    path = write_media(frames, args.out)
+    elapsed = time.perf_counter() - start
+    print(
+        f"{path}: {len(frames)} frames of {frames[0].shape[1]}x{frames[0].shape[0]} "
+        f"({len(frames) / 30:.1f} s at 30 fps), rendered in {elapsed:.1f} s"
+    )
     return 0
 
 
@@ -115,6 +168,32 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(run=_evaluate)
 
+    tr = sub.add_parser("train", help="train a learning agent (IRRL) with validation, checkpoints and curves")
+    tr.add_argument("algorithm", choices=["irrl"])
+    tr.add_argument("--task", choices=TASK_CHOICES, required=True)
+    tr.add_argument("--setting", choices=["fast", "paper"], default="fast", help="the task's config (default fast)")
+    tr.add_argument("--config", type=Path, help="a TOML config instead of the task's default")
+    tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>-<setting>-seed<seed>)")
+    tr.add_argument("--seed", type=int)
+    tr.add_argument("--total-samples", type=int, help="training states (default: the config's, 300k)")
+    tr.add_argument("--time-budget", type=float, help="wall-clock budget in seconds (default: the config's)")
+    tr.add_argument("--k", type=int, help="flights averaged per (state, action); 1 is the no-averaging ablation")
+    tr.add_argument("--target-networks", action="store_true", help="ablation: train with target networks")
+    tr.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr.set_defaults(run=_train)
+
+    rd = sub.add_parser("render", help="render an agent's kick(s) off-screen to .mp4, .gif or .png")
+    rd.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
+    rd.add_argument("--task", choices=TASK_CHOICES, required=True)
+    rd.add_argument("--seed", type=int, default=0, help="draws the state(s) and the flight parameters")
+    rd.add_argument("--out", type=Path, required=True, help="kick.mp4, kick.gif or kick.png (the last frame)")
+    rd.add_argument("--states", type=int, default=1, help="several kicks tiled in a montage")
+    rd.add_argument("--camera", choices=["side", "behind", "top"], default="side")
+    rd.add_argument("--width", type=int, default=640)
+    rd.add_argument("--height", type=int, default=480)
+    rd.set_defaults(run=_render)
+
     cmp = sub.add_parser("compare", help="paired comparison of two result files (difference in Re, McNemar)")
     cmp.add_argument("a", type=Path)
     cmp.add_argument("b", type=Path)
@@ -124,15 +203,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    for name in ("kicks", "flights", "batch"):
+    for name in ("kicks", "flights", "batch", "states", "width", "height"):
         if getattr(args, name, 1) < 1:
             print(f"football-bench: error: --{name} must be at least 1", file=sys.stderr)
             return 2
     from football_bench.evaluation import AgentError, CompareError, ResultFileError
+    from football_bench.render import RenderError
 
     try:
         return args.run(args)
-    except (AgentError, ResultFileError, CompareError, ValueError) as exc:
+    except (AgentError, ResultFileError, CompareError, RenderError, ValueError) as exc:
         print(f"football-bench: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -1,13 +1,19 @@
-"""Off-screen frames of the task scenes (MuJoCo's renderer through EGL, or OSMesa).
+"""Off-screen renders of kicks: MuJoCo's renderer through EGL (GPU or Mesa's software EGL),
+with OSMesa as the fallback.
 
-The scene files are what is drawn: the task state places the runner or the wall (mocap
-bodies) and the ball; a recorded flight moves the ball (and the runner) over time.
+The scene files are what is drawn. A task state places the runner or the wall (mocap
+bodies); the ball follows the engine's recorded trajectory, spinning with its decaying spin,
+with a fading trail; the runner runs during a pass. An overlay names the task, the state,
+the outcome, delta and the flight time.
 """
 
 from __future__ import annotations
 
+import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -15,16 +21,30 @@ import numpy as np
 
 from football_bench import constants as K
 from football_bench.physics import constants as C
-from football_bench.tasks import Task
+from football_bench.tasks import Outcome, Task
 
-GL_HELP = (
-    "no OpenGL context could be opened for off-screen rendering (MUJOCO_GL={gl}). Install Mesa's EGL "
-    "(Debian: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri) or OSMesa (libosmesa6, then MUJOCO_GL=osmesa); "
-    "./setup.sh installs both."
-)
+FPS = 30
+HOLD_S = 0.6
+"""The picture stays on the end of the flight this long."""
+TRAIL = 24
+"""Trail spheres (one per frame) behind the ball, fading out."""
+CAMERAS = ("side", "behind", "top")
+GL_PACKAGES = {"egl": "libegl1 libegl-mesa0 libgl1-mesa-dri", "osmesa": "libosmesa6"}
 
 
-@dataclass
+class RenderError(RuntimeError):
+    """No off-screen GL context could be opened; the message names what to install."""
+
+
+def _gl_help(backend: str) -> str:
+    return (
+        f"no off-screen OpenGL context could be opened with MUJOCO_GL={backend}. Install the Debian packages "
+        f"`{GL_PACKAGES.get(backend, GL_PACKAGES['egl'])}` (./setup.sh does), or try MUJOCO_GL=osmesa "
+        f"(package `{GL_PACKAGES['osmesa']}`). MUJOCO_GL must be set before mujoco is first imported."
+    )
+
+
+@dataclass(frozen=True)
 class Camera:
     """A free camera: look-at point [m], distance [m], azimuth and elevation [deg]."""
 
@@ -34,62 +54,256 @@ class Camera:
     elevation: float
 
 
+def camera_for(name: str, start: np.ndarray, end: np.ndarray) -> Camera:
+    """``side`` (broadcast view across the kick), ``behind`` (from behind the ball along the
+    kick) or ``top`` (top-down), framing take-off and end points."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    d = end[:2] - start[:2]
+    span = max(float(np.linalg.norm(d)), 8.0)
+    heading = math.degrees(math.atan2(d[1], d[0])) if np.linalg.norm(d) > 1e-6 else 90.0
+    mid = 0.5 * (start + end)
+    if name == "side":
+        return Camera((mid[0], mid[1], 2.0), 0.75 * span + 6.0, heading - 90.0, -12.0)
+    if name == "behind":
+        return Camera((end[0], end[1], 1.5), 0.9 * span + 5.0, heading, -10.0)
+    if name == "top":
+        return Camera((mid[0], mid[1], 0.0), 1.3 * span + 8.0, heading - 90.0, -89.0)
+    raise ValueError(f"unknown camera {name!r}; choose one of {CAMERAS}.")
+
+
+@dataclass(frozen=True)
+class Kick:
+    """One kick to draw: the state, the recorded ``(t, x, y, z)`` track, the take-off spin and outcome text."""
+
+    state: np.ndarray
+    track: np.ndarray
+    spin0: np.ndarray
+    caption: list[str]
+
+
+def kicks_from_outcome(
+    task: Task, states: np.ndarray, spins: np.ndarray, outcome: Outcome, tracks: list[np.ndarray], agent_name: str
+) -> list[Kick]:
+    """Drawable kicks from a recorded ``task.fly`` (one flight per state)."""
+    kicks = []
+    for i, state in enumerate(states):
+        # The task may end a flight before the engine did (a wall breach): draw up to the task's end.
+        t_f = float(outcome.t_f_s[i, 0])
+        track = tracks[i][tracks[i][:, 0] < t_f]
+        track = np.vstack([track, [[t_f, *outcome.end_pos_m[i, 0]]]])
+        verdict = "SUCCESS" if outcome.success[i, 0] else "miss"
+        state_text = ", ".join(
+            f"{n}={v:.1f}" for n, v in zip(task.obs_names, state, strict=True) if n not in ("z0", "z_w")
+        )
+        kicks.append(
+            Kick(
+                state,
+                track,
+                spins[i],
+                [
+                    f"{task.id} | agent {agent_name}",
+                    state_text,
+                    f"{verdict}: {outcome.event_names()[i, 0]}, delta {outcome.delta[i, 0]:.3f}, flight {t_f:.2f} s",
+                ],
+            )
+        )
+    return kicks
+
+
 class SceneRenderer:
     """Draws one task's scene at ``width`` x ``height`` pixels."""
 
     def __init__(self, task: Task, width: int = 640, height: int = 480) -> None:
-        self.task = task
+        self.task, self.width, self.height = task, width, height
         self.model = mujoco.MjModel.from_xml_path(str(task.scene_xml))
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width)
+        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, height)
         self.data = mujoco.MjData(self.model)
         try:
             self.renderer = mujoco.Renderer(self.model, height, width)
         except Exception as exc:  # mujoco raises several kinds when no GL backend loads
-            raise RuntimeError(GL_HELP.format(gl=os.environ.get("MUJOCO_GL"))) from exc
-        self._ball_qpos = self.model.jnt_qposadr[self.model.body(K.BALL_BODY).jntadr[0]]
+            raise RenderError(_gl_help(os.environ.get("MUJOCO_GL", "glfw"))) from exc
+        ball = self.model.body(K.BALL_BODY)
+        self._ball_qpos = self.model.jnt_qposadr[ball.jntadr[0]]
+        self._mocap = {
+            name: self.model.body_mocapid[self.model.body(name).id]
+            for name in (K.RUNNER_BODY, K.WALL_BODY)
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
+        }
 
-    def place(self, state: np.ndarray, ball_m: np.ndarray, t_s: float = 0.0) -> None:
+    def close(self) -> None:
+        self.renderer.close()
+
+    def place(self, state: np.ndarray, ball_m: np.ndarray, t_s: float, quat: np.ndarray | None = None) -> None:
         """Set the task parts for ``state`` at flight time ``t_s`` and the ball centre at ``ball_m``."""
-        m, d = self.model, self.data
-        if self.task.name == "pass":
-            runner = m.body_mocapid[m.body(K.RUNNER_BODY).id]
-            d.mocap_pos[runner] = [state[3] * t_s, state[4] * t_s, 0.0]
-        else:
-            wall = m.body_mocapid[m.body(K.WALL_BODY).id]
-            d.mocap_pos[wall] = [state[4], state[5], 0.0]
+        d = self.data
+        if K.RUNNER_BODY in self._mocap:
+            d.mocap_pos[self._mocap[K.RUNNER_BODY]] = [state[3] * t_s, state[4] * t_s, 0.0]
+        if K.WALL_BODY in self._mocap:
+            d.mocap_pos[self._mocap[K.WALL_BODY]] = [state[4], state[5], 0.0]
         d.qpos[self._ball_qpos : self._ball_qpos + 3] = ball_m
-        d.qpos[self._ball_qpos + 3 : self._ball_qpos + 7] = [1, 0, 0, 0]
-        mujoco.mj_forward(m, d)
+        d.qpos[self._ball_qpos + 3 : self._ball_qpos + 7] = [1, 0, 0, 0] if quat is None else quat
+        mujoco.mj_forward(self.model, d)
 
-    def frame(self, camera: Camera) -> np.ndarray:
+    def frame(self, camera: Camera, trail: np.ndarray | None = None) -> np.ndarray:
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         cam.lookat[:] = camera.lookat
         cam.distance, cam.azimuth, cam.elevation = camera.distance, camera.azimuth, camera.elevation
         self.renderer.update_scene(self.data, camera=cam)
+        if trail is not None:
+            scene = self.renderer.scene
+            for k, point in enumerate(trail[::-1]):
+                if scene.ngeom >= scene.maxgeom:
+                    break
+                alpha = 0.55 * (1.0 - k / max(len(trail), 1))
+                mujoco.mjv_initGeom(
+                    scene.geoms[scene.ngeom],
+                    mujoco.mjtGeom.mjGEOM_SPHERE,
+                    np.array([0.05, 0, 0]),
+                    point,
+                    np.eye(3).ravel(),
+                    np.array([1.0, 0.85, 0.2, alpha], dtype=np.float32),
+                )
+                scene.ngeom += 1
         return self.renderer.render().copy()
 
 
-def side_camera(state: np.ndarray, end_m: np.ndarray) -> Camera:
-    """A broadcast side view framing the take-off point and the end point."""
-    start = np.asarray(state[:3], dtype=float)
-    mid = 0.5 * (start + np.asarray(end_m, dtype=float))
-    span = max(float(np.linalg.norm(end_m[:2] - start[:2])), 8.0)
-    return Camera((mid[0], mid[1], 1.5), 1.1 * span + 6.0, 0.0, -18.0)
+def _ball_quat(spin0: np.ndarray, t: float) -> np.ndarray:
+    """Orientation after spinning about the fixed axis of ``spin0`` with |w| decaying as exp(-eta t)."""
+    w = float(np.linalg.norm(spin0))
+    if w == 0.0:
+        return np.array([1.0, 0, 0, 0])
+    angle = w * (1.0 - math.exp(-C.SPIN_DECAY_PER_S * t)) / C.SPIN_DECAY_PER_S
+    axis = spin0 / w
+    return np.array([math.cos(angle / 2), *(math.sin(angle / 2) * axis)])
+
+
+def _overlay(frame: np.ndarray, lines: Sequence[str]) -> np.ndarray:
+    from PIL import Image, ImageDraw
+
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image, "RGBA")
+    height = 14 * len(lines) + 8
+    draw.rectangle([0, 0, frame.shape[1], height], fill=(0, 0, 0, 140))
+    for i, line in enumerate(lines):
+        draw.text((6, 4 + 14 * i), line, fill=(255, 255, 255, 255))
+    return np.asarray(image)
+
+
+def kick_clip(renderer: SceneRenderer, kick: Kick, camera: str = "side", fps: int = FPS) -> list[np.ndarray]:
+    """Frames of one kick in real time: take-off to end, then ``HOLD_S`` on the end."""
+    track = kick.track
+    t_end = float(track[-1, 0])
+    times = np.arange(0.0, t_end + HOLD_S + 1e-9, 1.0 / fps)
+    cam = camera_for(camera, kick.state[:3], track[-1, 1:4])
+    lift = np.array([0.0, 0.0, C.NOMINAL_RADIUS_M])  # ball centre at z = 0 means touching the grass
+    positions = np.column_stack([np.interp(np.minimum(times, t_end), track[:, 0], track[:, j]) for j in (1, 2, 3)])
+    positions = np.maximum(positions + lift * (positions[:, 2:3] <= 0), positions)
+    frames = []
+    for i, t in enumerate(times):
+        tf = min(t, t_end)
+        renderer.place(kick.state, positions[i], tf, _ball_quat(kick.spin0, tf))
+        trail = positions[max(0, i - TRAIL) : i]
+        frame = renderer.frame(cam, trail if len(trail) else None)
+        time_line = f"t = {tf:.2f} s" + ("  (end)" if t >= t_end else "")
+        frames.append(_overlay(frame, [*kick.caption, time_line]))
+    return frames
+
+
+def montage(clips: list[list[np.ndarray]]) -> list[np.ndarray]:
+    """Tile clips in a near-square grid; shorter clips hold their last frame."""
+    n = len(clips)
+    cols = math.ceil(math.sqrt(n))
+    rows = math.ceil(n / cols)
+    length = max(len(c) for c in clips)
+    h, w, _ = clips[0][0].shape
+    out = []
+    for f in range(length):
+        canvas = np.zeros((rows * h, cols * w, 3), dtype=np.uint8)
+        for k, clip in enumerate(clips):
+            r, c = divmod(k, cols)
+            canvas[r * h : (r + 1) * h, c * w : (c + 1) * w] = clip[min(f, len(clip) - 1)]
+        out.append(canvas)
+    return out
+
+
+def write_media(frames: list[np.ndarray], path: str | Path, fps: int = FPS) -> Path:
+    """``.mp4`` (H.264 through imageio-ffmpeg), ``.gif``, or ``.png`` (the last frame)."""
+    import imageio.v3 as iio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    suffix = path.suffix.lower()
+    if suffix == ".png":
+        iio.imwrite(path, frames[-1])
+    elif suffix == ".gif":
+        iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
+    elif suffix == ".mp4":
+        iio.imwrite(
+            path,
+            np.stack(frames),
+            fps=fps,
+            codec="libx264",
+            macro_block_size=8,
+            output_params=["-pix_fmt", "yuv420p"],
+            plugin="FFMPEG",
+        )
+    else:
+        raise ValueError(f"{path}: unsupported output {suffix!r}; use .mp4, .gif or .png.")
+    return path
+
+
+def render_kicks(
+    task: Task,
+    agent: Any,
+    agent_name: str,
+    *,
+    seed: int = 0,
+    n_states: int = 1,
+    camera: str = "side",
+    width: int = 640,
+    height: int = 480,
+    engine: str = "mujoco",
+) -> list[np.ndarray]:
+    """Frames of ``n_states`` kicks of ``agent`` from states drawn with ``seed`` (tiled when several)."""
+    from football_bench.evaluation.contract import call_act
+    from football_bench.tasks import action_to_kick
+
+    if camera not in CAMERAS:
+        raise ValueError(f"unknown camera {camera!r}; choose one of {CAMERAS}.")
+    rng = np.random.default_rng(seed)
+    states = task.sample_states(rng, n_states)
+    actions = call_act(agent, states, agent_name)
+    outcome, flights = task.fly(states, actions, rng, engine=engine, record=True)
+    kicks = kicks_from_outcome(task, states, action_to_kick(actions)[1], outcome, flights.trajectories, agent_name)
+    if n_states > 1:
+        cols = math.ceil(math.sqrt(n_states))
+        width, height = width // cols, height // math.ceil(n_states / cols)
+        width, height = width - width % 8, height - height % 8
+    renderer = SceneRenderer(task, width, height)
+    try:
+        clips = [kick_clip(renderer, kick, camera) for kick in kicks]
+    finally:
+        renderer.close()
+    return clips[0] if n_states == 1 else montage(clips)
 
 
 _RENDERERS: dict[str, SceneRenderer] = {}
 
 
-def kick_frames(task: Task, kick: dict[str, Any] | None, state: np.ndarray | None = None) -> np.ndarray:
-    """One RGB frame ``(480, 640, 3)``: the last kick's end (or, before any kick, ``state`` at take-off)."""
+def env_frames(task: Task, kick: dict[str, Any] | None, state: np.ndarray) -> list[np.ndarray]:
+    """For the gymnasium adapter: the last kick's frames, or the take-off scene before any kick."""
     renderer = _RENDERERS.get(task.name) or _RENDERERS.setdefault(task.name, SceneRenderer(task))
     if kick is None:
         s = np.asarray(state, dtype=float)
-        ball, t = s[:3] + [0, 0, C.NOMINAL_RADIUS_M], 0.0
-        end = s[:3] + [0.0, 10.0, 0.0]
-    else:
-        s = kick["state"]
-        end = kick["outcome"].end_pos_m[0]
-        ball, t = end, float(kick["outcome"].t_f_s[0])
-    renderer.place(s, ball, t)
-    return renderer.frame(side_camera(s, end))
+        renderer.place(s, s[:3] + [0, 0, C.NOMINAL_RADIUS_M], 0.0)
+        return [renderer.frame(camera_for("side", s[:3], s[:3] + [0, 10, 0]))]
+    from football_bench.tasks import action_to_kick
+
+    outcome = kick["outcome"]
+    spin = action_to_kick(kick["action"])[1][0]
+    (drawable,) = kicks_from_outcome(
+        task, kick["state"][None], spin[None], outcome.reshape(1, 1), kick["flight"].trajectories, "gymnasium"
+    )
+    return kick_clip(renderer, drawable)

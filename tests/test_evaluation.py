@@ -22,6 +22,7 @@ from football_bench.evaluation import (
     compare,
     evaluate,
     hidden_seed,
+    load_agent,
     paired_comparison,
     read_result,
     wilson_interval,
@@ -280,7 +281,7 @@ def test_hidden_seed_run_hides_the_seed(monkeypatch, tmp_path):
     doc = read_result(out)
     assert doc["seed"]["kind"] == "hidden" and doc["seed"]["value"] is None
     assert str(BIG_SEED) not in out.read_text()
-    public = evaluate(__import__("agents.heuristic", fromlist=["Agent"]).Agent(_spec("pass")), "pass", progress=False)
+    public = evaluate(load_agent(AGENTS / "heuristic.py", _spec("pass")).agent, "pass", progress=False)
     assert public.doc["seed"]["fingerprint"] != doc["seed"]["fingerprint"]
 
 

@@ -27,7 +27,7 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
     ``ChipEnv`` for the two tasks' pages and ``docs/tasks.md`` for the equations.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "rgb_array_list"], "render_fps": 30}
 
     def __init__(self, task: Task | str, engine: Engine | str = "fast", render_mode: str | None = None) -> None:
         self.task = get_task(task) if isinstance(task, str) else task
@@ -66,14 +66,17 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
         self.last_kick = {"state": state, "action": np.asarray(action), "outcome": outcome, "flight": flight}
         return state.astype(np.float32), float(outcome.reward[0]), True, False, single(outcome_info(outcome))
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> np.ndarray | list[np.ndarray] | None:
+        """``rgb_array``: the last frame of the last kick (before a kick: the take-off scene);
+        ``rgb_array_list``: every frame of the last kick, in real time at ``render_fps``."""
         if self.render_mode is None:
             return None
-        from football_bench.render import kick_frames  # the renderer is optional (EGL/OSMesa)
+        from football_bench.render import env_frames  # the renderer needs off-screen GL (EGL/OSMesa)
 
         if self._shown is None:
             raise RuntimeError(f"{self.task.id}: call reset() before render().")
-        return kick_frames(self.task, self.last_kick, self._shown)
+        frames = env_frames(self.task, self.last_kick, self._shown)
+        return frames if self.render_mode == "rgb_array_list" else frames[-1]
 
 
 class PassEnv(KickEnv):
@@ -100,7 +103,7 @@ class PassEnv(KickEnv):
     Success: landed with ``delta < 0.05``.
 
     ## Arguments
-    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None or "rgb_array").
+    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None, "rgb_array" or "rgb_array_list").
 
     ## Version history
     v0: the paper's scenario as specified in SPEC.md version 0.
@@ -135,7 +138,7 @@ class ChipEnv(KickEnv):
     the wall rule met on the way.
 
     ## Arguments
-    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None or "rgb_array").
+    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None, "rgb_array" or "rgb_array_list").
 
     ## Version history
     v0: the paper's scenario as specified in SPEC.md version 0.

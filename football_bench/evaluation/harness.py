@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import importlib.metadata
 import os
@@ -41,6 +42,8 @@ class Result:
     """An evaluation: the sealed result document (see ``docs/results-format.md``) and accessors."""
 
     doc: dict[str, Any]
+    details: dict[str, Any] | None = dataclasses.field(default=None, compare=False, repr=False)
+    """In memory only: test and reliability states with their full outcomes (for plots)."""
 
     @property
     def metrics(self) -> dict[str, Any]:
@@ -188,4 +191,5 @@ def evaluate(
             **_environment(),
         },
     }
-    return Result(seal(doc))
+    details = {"test_states": test_states, "test": test, "reliability_states": rel_states, "reliability": rel}
+    return Result(seal(doc), details)

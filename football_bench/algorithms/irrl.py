@@ -1,0 +1,236 @@
+"""IRRL, the paper's immediate-return RL algorithm (Algorithm 1), in torch.
+
+A deterministic actor mu(s) and a critic Q(s, a), no target networks. Each iteration draws
+states, acts ``mu(s) + noise``, flies every (s, a) ``K`` times with fresh physical parameters,
+stores ``(s, a, mean reward)`` in the replay memory, fits the critic to the stored mean reward
+by MSE on random minibatches, and every ``actor_delay``-th critic update moves the actor along
+``grad_a Q(s, mu(s))``. In a one-step problem the critic's target is the reward itself: no
+bootstrapping, hence no need for target networks.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from football_bench.algorithms.networks import Actor, Critic
+from football_bench.algorithms.problem import OneStepProblem
+
+CONFIG_DIR = Path(__file__).with_name("configs")
+
+
+@dataclass
+class IRRLConfig:
+    """IRRL's hyperparameters. ``configs/irrl_<task>.toml`` holds each task's defaults."""
+
+    task: str = "pass"
+    """Task short name (``pass`` or ``chip``)."""
+    setting: str = "fast"
+    """A label: ``fast`` (many states per iteration) or ``paper`` (one state per step, Table 4)."""
+    seed: int = 0
+    """Seeds torch, the state draws, the exploration noise and the flights."""
+    total_samples: int = 300_000
+    """Training states (each flown ``repeats`` times) before stopping."""
+    time_budget_s: float = 900.0
+    """Wall-clock budget of training; stops after the iteration that crosses it."""
+    repeats: int = 3
+    """K: flights per (state, action), averaged into the critic's target. 1 is the no-averaging ablation."""
+    states_per_iteration: int = 256
+    """New states drawn, acted on and flown per iteration."""
+    critic_updates_per_iteration: int = 32
+    """Critic minibatch updates per iteration."""
+    actor_delay: int = 2
+    """d: one actor update every d critic updates."""
+    batch_size: int = 256
+    """Minibatch size of both updates."""
+    actor_lr: float = 1e-4
+    critic_lr: float = 1e-4
+    """Adam learning rates (Table 4: 1e-4 for both)."""
+    noise_start: float = 0.3
+    noise_end: float = 0.02
+    noise_decay_samples: int = 200_000
+    """Gaussian exploration noise on the normalized action: std decays exponentially from start to end."""
+    warmup_samples: int = 2_048
+    """States acted on uniformly at random before the actor takes over."""
+    replay_size: int = 1_000_000
+    hidden: list[int] = field(default_factory=lambda: [512, 384])
+    """Hidden layer widths of actor and critic (about 200k parameters each, Table 1)."""
+    target_networks: bool = False
+    """Ablation: act with, and train the actor against, Polyak-averaged copies of actor and critic."""
+    tau: float = 0.01
+    """Polyak rate of the target networks (Table 4's DDPG tau)."""
+    eval_every_samples: int = 10_000
+    """Validation interval, in training states."""
+    n_validation_states: int = 1_000
+    validation_seed: int = 77
+    """Validation states and flights: their own seed, never the test seed."""
+    engine: str = "fast"
+
+    @classmethod
+    def from_toml(cls, path: str | Path, **overrides: Any) -> IRRLConfig:
+        values = tomllib.loads(Path(path).read_text())
+        unknown = set(values) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError(f"{path}: unknown IRRL settings {sorted(unknown)}.")
+        return cls(**{**values, **{k: v for k, v in overrides.items() if v is not None}})
+
+    @classmethod
+    def for_task(cls, task: str, setting: str = "fast", **overrides: Any) -> IRRLConfig:
+        suffix = "" if setting == "fast" else f"_{setting}"
+        path = CONFIG_DIR / f"irrl_{task}{suffix}.toml"
+        if not path.is_file():
+            raise ValueError(f"no IRRL config {path.name}; settings: fast, paper.")
+        return cls.from_toml(path, **overrides)
+
+    def noise_std(self, samples: int) -> float:
+        frac = min(samples / max(self.noise_decay_samples, 1), 1.0)
+        return self.noise_start * (self.noise_end / self.noise_start) ** frac
+
+
+class Replay:
+    """Replay memory of (state, action, mean reward)."""
+
+    def __init__(self, obs_dim: int, action_dim: int, size: int) -> None:
+        self.s = np.zeros((size, obs_dim), np.float32)
+        self.a = np.zeros((size, action_dim), np.float32)
+        self.r = np.zeros(size, np.float32)
+        self.count = 0
+        self.pos = 0
+
+    def add(self, s: np.ndarray, a: np.ndarray, r: np.ndarray) -> None:
+        for start in range(0, len(s), len(self.r)):
+            chunk = slice(start, start + len(self.r))
+            idx = (self.pos + np.arange(len(s[chunk]))) % len(self.r)
+            self.s[idx], self.a[idx], self.r[idx] = s[chunk], a[chunk], r[chunk]
+            self.pos = int((self.pos + len(idx)) % len(self.r))
+            self.count = min(self.count + len(idx), len(self.r))
+
+    def sample(self, rng: np.random.Generator, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        idx = rng.integers(0, self.count, n)
+        return torch.from_numpy(self.s[idx]), torch.from_numpy(self.a[idx]), torch.from_numpy(self.r[idx])
+
+    def state_dict(self) -> dict[str, Any]:
+        n = self.count
+        return {"s": self.s[:n].copy(), "a": self.a[:n].copy(), "r": self.r[:n].copy(), "pos": self.pos}
+
+    def load_state_dict(self, d: dict[str, Any]) -> None:
+        n = len(d["r"])
+        self.s[:n], self.a[:n], self.r[:n] = d["s"], d["a"], d["r"]
+        self.count, self.pos = n, int(d["pos"])
+
+
+class IRRL:
+    """The learner: networks, optimizers, replay memory and random streams of one run."""
+
+    def __init__(self, config: IRRLConfig, problem: OneStepProblem) -> None:
+        self.config, self.problem = config, problem
+        torch.manual_seed(config.seed)
+        low, high = problem.obs_low, problem.obs_high
+        self.actor = Actor(low, high, tuple(config.hidden))
+        self.critic = Critic(low, high, tuple(config.hidden))
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
+        self.target_actor = copy.deepcopy(self.actor) if config.target_networks else None
+        self.target_critic = copy.deepcopy(self.critic) if config.target_networks else None
+        self.replay = Replay(len(low), 6, config.replay_size)
+        streams = np.random.SeedSequence(config.seed).spawn(3)
+        self.rng_states, self.rng_noise, self.rng_flights = (np.random.default_rng(s) for s in streams)
+        self.samples = 0
+        self.critic_updates = 0
+
+    def act(self, states: np.ndarray) -> np.ndarray:
+        """The greedy policy mu(s) (the target actor's, with target networks)."""
+        actor = self.target_actor or self.actor
+        with torch.no_grad():
+            return actor(torch.as_tensor(states, dtype=torch.float32)).numpy()
+
+    def iteration(self) -> dict[str, float]:
+        """Draw, act, fly K times, store, update. Returns the iteration's training statistics."""
+        c = self.config
+        states = self.problem.sample_states(self.rng_states, c.states_per_iteration)
+        if self.samples < c.warmup_samples:
+            actions = self.rng_noise.uniform(-1, 1, (len(states), 6)).astype(np.float32)
+        else:
+            noise = self.rng_noise.normal(0.0, c.noise_std(self.samples), (len(states), 6))
+            actions = np.clip(self.act(states) + noise, -1.0, 1.0).astype(np.float32)
+        rewards, success = self.problem.score(states, actions, self.rng_flights, c.repeats)
+        self.replay.add(states.astype(np.float32), actions, rewards.mean(axis=1).astype(np.float32))
+        self.samples += len(states)
+        critic_loss = actor_q = 0.0
+        for _ in range(c.critic_updates_per_iteration):
+            critic_loss = self._critic_step()
+            if self.critic_updates % c.actor_delay == 0:
+                actor_q = self._actor_step()
+        return {
+            "critic_loss": critic_loss,
+            "actor_q": actor_q,
+            "train_success": float(success.mean()),
+            "train_reward": float(rewards.mean()),
+        }
+
+    def _critic_step(self) -> float:
+        s, a, r = self.replay.sample(self.rng_states, self.config.batch_size)
+        loss = torch.nn.functional.mse_loss(self.critic(s, a), r)
+        self.critic_opt.zero_grad()
+        loss.backward()
+        self.critic_opt.step()
+        self.critic_updates += 1
+        return loss.item()
+
+    def _actor_step(self) -> float:
+        s, _, _ = self.replay.sample(self.rng_states, self.config.batch_size)
+        critic = self.target_critic or self.critic
+        q = critic(s, self.actor(s)).mean()
+        self.actor_opt.zero_grad()
+        (-q).backward()
+        self.actor_opt.step()
+        if self.target_actor is not None:
+            self._polyak(self.actor, self.target_actor)
+            self._polyak(self.critic, self.target_critic)
+        return q.item()
+
+    def _polyak(self, online: torch.nn.Module, target: torch.nn.Module) -> None:
+        with torch.no_grad():
+            for p, tp in zip(online.parameters(), target.parameters(), strict=True):
+                tp.mul_(1.0 - self.config.tau).add_(p, alpha=self.config.tau)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "target_actor": self.target_actor.state_dict() if self.target_actor else None,
+            "target_critic": self.target_critic.state_dict() if self.target_critic else None,
+            "replay": self.replay.state_dict(),
+            "rngs": [g.bit_generator.state for g in (self.rng_states, self.rng_noise, self.rng_flights)],
+            "torch_rng": torch.get_rng_state(),
+            "samples": self.samples,
+            "critic_updates": self.critic_updates,
+        }
+
+    def load_state_dict(self, d: dict[str, Any]) -> None:
+        self.actor.load_state_dict(d["actor"])
+        self.critic.load_state_dict(d["critic"])
+        self.actor_opt.load_state_dict(d["actor_opt"])
+        self.critic_opt.load_state_dict(d["critic_opt"])
+        if self.target_actor is not None:
+            self.target_actor.load_state_dict(d["target_actor"])
+            self.target_critic.load_state_dict(d["target_critic"])
+        self.replay.load_state_dict(d["replay"])
+        for g, state in zip((self.rng_states, self.rng_noise, self.rng_flights), d["rngs"], strict=True):
+            g.bit_generator.state = state
+        torch.set_rng_state(d["torch_rng"])
+        self.samples, self.critic_updates = int(d["samples"]), int(d["critic_updates"])
+
+    def policy_weights(self) -> dict[str, Any]:
+        """What a reference agent needs: the (greedy) actor's weights and architecture."""
+        actor = self.target_actor or self.actor
+        return {"state_dict": actor.state_dict(), "hidden": list(self.config.hidden), "task": self.config.task}

@@ -1,0 +1,109 @@
+"""Off-screen renders (headless EGL): clip size and length, moving ball, files that read back, plots."""
+
+from __future__ import annotations
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from football_bench.cli import main
+from football_bench.constants import REPO_ROOT
+from football_bench.evaluation import evaluate
+from football_bench.plots import evaluation_plots
+from football_bench.render import FPS, HOLD_S, SceneRenderer, camera_for, render_kicks
+from football_bench.tasks import get_task, kick_to_action
+
+AGENTS = REPO_ROOT / "agents"
+
+
+class Chipper:
+    """Chips at the goal over the wall (0.8 s of horizontal travel)."""
+
+    def act(self, obs):
+        vel = np.column_stack([-obs[:, 0:2] / 1.25, np.full(len(obs), 8.0)])
+        return kick_to_action(vel, np.zeros_like(vel)).astype(np.float32)
+
+
+@pytest.fixture(scope="module")
+def clip():
+    task = get_task("chip")
+    return task, render_kicks(task, Chipper(), "chipper", seed=3, width=320, height=240)
+
+
+def test_clip_size_length_and_motion(clip):
+    task, frames = clip
+    assert all(f.shape == (240, 320, 3) and f.dtype == np.uint8 for f in frames)
+    rng = np.random.default_rng(3)
+    states = task.sample_states(rng, 1)
+    out, _ = task.fly(states, Chipper().act(states), rng, engine="mujoco")
+    expected = len(np.arange(0.0, out.t_f_s[0, 0] + HOLD_S + 1e-9, 1.0 / FPS))
+    assert len(frames) == expected
+    changed = np.abs(frames[0].astype(int) - frames[-1].astype(int)).sum(axis=2) > 30
+    assert changed.sum() > 50  # the ball (and its trail) moved: the clip is not a constant picture
+    assert len({f.tobytes() for f in frames}) > len(frames) // 2
+
+
+def test_ball_moves_in_the_image():
+    task = get_task("pass")
+    renderer = SceneRenderer(task, 320, 240)
+    state = np.array([0.0, -20.0, 0.0, 0.0, 0.0])
+    cam = camera_for("side", state[:3], np.array([0.0, 0.0, 0.0]))
+    renderer.place(state, np.array([0.0, -20.0, 0.11]), 0.0)
+    first = renderer.frame(cam)
+    renderer.place(state, np.array([0.0, -2.0, 3.0]), 1.0)
+    last = renderer.frame(cam)
+    renderer.close()
+    changed_first = np.argwhere(np.abs(first.astype(int) - last.astype(int)).sum(axis=2) > 60)
+    assert len(changed_first) > 0
+    # The pixels that changed form two blobs (the ball's old and new place) far apart on screen.
+    spread = changed_first.max(axis=0) - changed_first.min(axis=0)
+    assert spread.max() > 40
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif", ".png"])
+def test_render_cli_writes_files_that_read_back(tmp_path, suffix):
+    out = tmp_path / f"kick{suffix}"
+    assert (
+        main(
+            [
+                "render",
+                str(AGENTS / "heuristic.py"),
+                "--task",
+                "pass",
+                "--seed",
+                "1",
+                "--out",
+                str(out),
+                "--width",
+                "320",
+                "--height",
+                "240",
+            ]
+        )
+        == 0
+    )
+    data = iio.imread(out, index=None) if suffix != ".png" else iio.imread(out)[None]
+    assert data.shape[-3:-1] == (240, 320)
+    if suffix != ".png":
+        assert data.shape[0] > 20
+
+
+def test_montage_tiles_several_kicks(tmp_path):
+    frames = render_kicks(get_task("chip"), Chipper(), "chipper", seed=0, n_states=4, width=640, height=480)
+    assert frames[0].shape == (480, 640, 3)
+
+
+def test_unknown_camera_and_output_are_refused(tmp_path, capsys):
+    assert main(["render", str(AGENTS / "heuristic.py"), "--task", "pass", "--out", str(tmp_path / "k.avi")]) == 1
+    assert "use .mp4, .gif or .png" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown camera"):
+        camera_for("drone", np.zeros(3), np.ones(3))
+
+
+def test_evaluation_plots(tmp_path):
+    for name in ("pass", "chip"):
+        result = evaluate(Chipper(), name, progress=False)
+        paths = evaluation_plots(get_task(name), result, tmp_path)
+        for p in paths:
+            image = iio.imread(p)
+            assert image.shape[0] > 200 and image.std() > 10
