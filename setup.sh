@@ -8,9 +8,10 @@ if ! "$PYTHON" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then
   echo "setup.sh: needs Python 3.11 (the CPU torch 2.13.0 wheel is cp311); set PYTHON=/path/to/python3.11" >&2
   exit 1
 fi
-# Off-screen rendering: Mesa's EGL (the default backend) and OSMesa (the fallback).
+# Off-screen rendering: Mesa's EGL (the default backend) and OSMesa (the fallback);
+# Chromium and its driver for the leaderboard page's browser test.
 need=()
-for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6; do
+for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 chromium chromium-driver; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
 done
 if [ ${#need[@]} -gt 0 ]; then

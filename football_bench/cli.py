@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -40,28 +41,36 @@ def _out_path(out: Path | None, task: str, n_tasks: int) -> Path | None:
     return out.with_name(f"{out.stem}.{task}{out.suffix or '.json'}")
 
 
-def _evaluate(args: argparse.Namespace) -> int:
-    from football_bench.evaluation import PUBLIC, evaluate, hidden_seed, load_agent, task_spec, write_result
-    from football_bench.evaluation.report import format_result
+def _evaluate_file(args: argparse.Namespace, name: str, seed):
+    """Load ``args.agent`` for task ``name`` and evaluate it on ``seed``."""
+    from football_bench.evaluation import evaluate, load_agent, task_spec
     from football_bench.tasks import get_task
+
+    task = get_task(name)
+    loaded = load_agent(args.agent, task_spec(task))
+    result = evaluate(
+        loaded.agent,
+        task,
+        seed=seed,
+        engine=getattr(args, "engine", "fast"),
+        agent_name=loaded.name,
+        agent_file=loaded.path,
+        agent_sha256=loaded.sha256,
+        act_batch=args.batch,
+        progress=not args.quiet,
+        where=str(args.agent),
+    )
+    return task, loaded, result
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from football_bench.evaluation import PUBLIC, hidden_seed, write_result
+    from football_bench.evaluation.report import format_result
 
     seed = hidden_seed(args.hidden_seed_file) if args.hidden else PUBLIC
     names = _tasks(args.task)
     for name in names:
-        task = get_task(name)
-        loaded = load_agent(args.agent, task_spec(task))
-        result = evaluate(
-            loaded.agent,
-            task,
-            seed=seed,
-            engine=args.engine,
-            agent_name=loaded.name,
-            agent_file=loaded.path,
-            agent_sha256=loaded.sha256,
-            act_batch=args.batch,
-            progress=not args.quiet,
-            where=str(args.agent),
-        )
+        task, _, result = _evaluate_file(args, name, seed)
         print(format_result(result.doc))
         path = _out_path(args.out, name, len(names))
         if path is not None:
@@ -125,6 +134,41 @@ def _render(args: argparse.Namespace) -> int:
         f"{path}: {len(frames)} frames of {frames[0].shape[1]}x{frames[0].shape[0]} "
         f"({len(frames) / 30:.1f} s at 30 fps), rendered in {elapsed:.1f} s"
     )
+    return 0
+
+
+def _submit(args: argparse.Namespace) -> int:
+    from football_bench.leaderboard import submit
+
+    for path in args.results:
+        print(f"{path}: accepted as {submit(path)}")
+    return 0
+
+
+def _leaderboard(args: argparse.Namespace) -> int:
+    from football_bench import leaderboard as lb
+
+    if args.action == "build":
+        for path in lb.build():
+            print(f"written {path}")
+        return 0
+    if args.action == "register-seed":
+        from football_bench.evaluation import hidden_seed
+
+        target = lb.LEADERBOARD_DIR / "hidden_seed.sha256"
+        target.write_text(hidden_seed(args.hidden_seed_file).fingerprint + "\n")
+        print(f"hidden seed's fingerprint written to {target} (the seed itself stays where it is)")
+        return 0
+    if args.agent is None:
+        raise ValueError("leaderboard verify needs the agent file: football-bench leaderboard verify agent.py")
+    from football_bench.evaluation import hidden_seed, write_result
+
+    seed = hidden_seed(args.hidden_seed_file)
+    for name in _tasks(args.task):
+        task, loaded, result = _evaluate_file(args, name, seed)
+        scratch = Path(tempfile.mkdtemp()) / f"{loaded.name}.{name}.json"
+        write_result(result.doc, scratch)
+        print(f"{task.id}: Re {100 * result.re:.1f} % on the hidden seed; verified entry {lb.submit(scratch)}")
     return 0
 
 
@@ -194,6 +238,19 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("--height", type=int, default=480)
     rd.set_defaults(run=_render)
 
+    sm = sub.add_parser("submit", help="add result files to leaderboard/entries after checking them")
+    sm.add_argument("results", type=Path, nargs="+")
+    sm.set_defaults(run=_submit)
+
+    lb = sub.add_parser("leaderboard", help="build the leaderboard, or verify an agent on the hidden seed")
+    lb.add_argument("action", choices=["build", "verify", "register-seed"])
+    lb.add_argument("agent", type=Path, nargs="?", help="with verify: the agent file")
+    lb.add_argument("--task", choices=[*TASK_CHOICES, "all"], default="all")
+    lb.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
+    lb.add_argument("--batch", type=int, default=1000)
+    lb.add_argument("--quiet", action="store_true")
+    lb.set_defaults(run=_leaderboard)
+
     cmp = sub.add_parser("compare", help="paired comparison of two result files (difference in Re, McNemar)")
     cmp.add_argument("a", type=Path)
     cmp.add_argument("b", type=Path)
@@ -208,11 +265,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"football-bench: error: --{name} must be at least 1", file=sys.stderr)
             return 2
     from football_bench.evaluation import AgentError, CompareError, ResultFileError
+    from football_bench.leaderboard import SubmitError
     from football_bench.render import RenderError
 
     try:
         return args.run(args)
-    except (AgentError, ResultFileError, CompareError, RenderError, ValueError) as exc:
+    except (AgentError, ResultFileError, CompareError, RenderError, SubmitError, ValueError) as exc:
         print(f"football-bench: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -126,3 +126,12 @@ def test_gym_render_rgb_array():
     after = env.render()
     assert before.shape == after.shape == (480, 640, 3) and before.dtype == np.uint8
     assert before.std() > 5 and not np.array_equal(before, after)
+
+
+def test_gym_render_rgb_array_list_is_the_whole_kick():
+    env = gym.make("football_bench/Pass-v0", render_mode="rgb_array_list")
+    env.reset(seed=2)
+    _, _, _, _, info = env.step(np.array([0.0, 0.5, -0.4, 0, 0, 0], dtype=np.float32))
+    frames = env.render()
+    assert len(frames) == int(np.floor((info["t_f"] + 0.6) * 30 + 1e-9)) + 1
+    assert frames[0].shape == (480, 640, 3) and not np.array_equal(frames[0], frames[-1])

@@ -302,6 +302,8 @@ def test_agent_file_named_in_result_relative_to_repo(tmp_path):
     doc = read_result(out)
     assert doc["agent"] == {
         "name": "random",
+        "category": "baseline",
+        "training_samples": None,
         "file": "agents/random.py",
         "sha256": __import__("hashlib").sha256((AGENTS / "random.py").read_bytes()).hexdigest(),
     }

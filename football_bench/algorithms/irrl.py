@@ -233,4 +233,9 @@ class IRRL:
     def policy_weights(self) -> dict[str, Any]:
         """What a reference agent needs: the (greedy) actor's weights and architecture."""
         actor = self.target_actor or self.actor
-        return {"state_dict": actor.state_dict(), "hidden": list(self.config.hidden), "task": self.config.task}
+        return {
+            "state_dict": actor.state_dict(),
+            "hidden": list(self.config.hidden),
+            "task": self.config.task,
+            "samples": self.samples,
+        }

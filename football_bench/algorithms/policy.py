@@ -28,6 +28,7 @@ class ActorAgent:
         self.actor = Actor(spec.obs_low, spec.obs_high, tuple(saved["hidden"]))
         self.actor.load_state_dict(saved["state_dict"])
         self.actor.eval()
+        self.training_samples = int(saved["samples"])
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:

@@ -169,7 +169,13 @@ def evaluate(
         },
         "engine": {"name": sim.name, "timestep_s": sim.timestep_s},
         "protocol": {"n_test": N_TEST, "n_reliability_flights": N_RELIABILITY_FLIGHTS, "n_r50_states": N_R50_STATES},
-        "agent": {"name": agent_name or type(agent).__name__, "file": agent_file, "sha256": agent_sha256},
+        "agent": {
+            "name": agent_name or str(getattr(agent, "name", type(agent).__name__)),
+            "category": str(getattr(agent, "category", "unspecified")),
+            "training_samples": getattr(agent, "training_samples", None),
+            "file": agent_file,
+            "sha256": agent_sha256,
+        },
         "metrics": metrics,
         "per_state": {
             "test": {

@@ -1,0 +1,62 @@
+"""Frames per second of kick renders at 640x480 (off-screen EGL; on a machine without a GPU,
+Mesa's software rasterizer), for each task and camera.
+
+    .venv/bin/python benchmarks/bench_render.py
+
+Target: >= 10 frames per second at 640x480 with software EGL on the 2-core reference machine.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from football_bench.evaluation import load_agent, task_spec
+from football_bench.render import CAMERAS, SceneRenderer, kick_clip, kicks_from_outcome
+from football_bench.tasks import action_to_kick, get_task
+
+
+def gl_vendor() -> str:
+    try:
+        from OpenGL import GL
+
+        return f"{GL.glGetString(GL.GL_VENDOR).decode()} / {GL.glGetString(GL.GL_RENDERER).decode()}"
+    except Exception:
+        return "unknown"
+
+
+def main() -> None:
+    agent_file = Path(__file__).resolve().parent.parent / "agents" / "heuristic.py"
+    print(f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}")
+    rows = []
+    for name in ("pass", "chip"):
+        task = get_task(name)
+        agent = load_agent(agent_file, task_spec(task)).agent
+        rng = np.random.default_rng(0)
+        states = task.sample_states(rng, 1)
+        actions = agent.act(states.astype(np.float32))
+        outcome, flights = task.fly(states, actions, rng, engine="mujoco", record=True)
+        (kick,) = kicks_from_outcome(task, states, action_to_kick(actions)[1], outcome, flights.trajectories, "bench")
+        renderer = SceneRenderer(task, 640, 480)
+        if not rows:
+            print(f"GL: {gl_vendor()}")
+        kick_clip(renderer, kick)  # warm up
+        for camera in CAMERAS:
+            start = time.perf_counter()
+            frames = kick_clip(renderer, kick, camera)
+            rows.append((task.id, camera, len(frames) / (time.perf_counter() - start)))
+        renderer.close()
+    print(f"{'task':<9}{'camera':<8}{'frames/s':>10}   (640x480, overlay and trail included)")
+    for task_id, camera, fps in rows:
+        print(f"{task_id:<9}{camera:<8}{fps:10.1f}")
+    print("target: >= 10 frames/s")
+
+
+if __name__ == "__main__":
+    main()

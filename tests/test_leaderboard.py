@@ -1,0 +1,179 @@
+"""The leaderboard: refusals, ties, verification, deterministic builds, and the page in a real browser."""
+
+from __future__ import annotations
+
+import copy
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+import football_bench
+from football_bench import leaderboard as lb
+from football_bench.evaluation import ResultFileError, read_result, write_result
+from football_bench.evaluation.protocol import HIDDEN_SEED_ENV, Seed
+from football_bench.tasks import kick_to_action
+
+BIG_SEED = 2**90 + 7
+
+
+class Chipper:
+    name = "chipper"
+    category = "heuristic"
+
+    def act(self, obs):
+        vel = np.column_stack([-obs[:, 0:2] / 1.25, np.full(len(obs), 8.0)])
+        return kick_to_action(vel, np.zeros_like(vel)).astype(np.float32)
+
+
+@pytest.fixture(scope="module")
+def chip_doc() -> dict:
+    return football_bench.evaluate(Chipper(), "chip", progress=False).doc
+
+
+def variant(doc: dict, name: str, re: float, ci: tuple[float, float]) -> dict:
+    d = copy.deepcopy(doc)
+    d["agent"]["name"] = name
+    d["metrics"]["Re"], d["metrics"]["Re_ci95"] = re, list(ci)
+    return d
+
+
+@pytest.fixture
+def root(tmp_path):
+    (tmp_path / "entries").mkdir()
+    return tmp_path
+
+
+def test_submit_accepts_and_refuses_duplicates(chip_doc, root, tmp_path):
+    src = write_result(chip_doc, tmp_path / "r.json")
+    entry = lb.submit(src, root)
+    assert entry == root / "entries" / "chip" / "chipper.self.json"
+    assert read_result(entry) == chip_doc
+    with pytest.raises(lb.SubmitError, match="already has a self entry"):
+        lb.submit(src, root)
+
+
+def test_submit_refuses_tampered_files(chip_doc, root, tmp_path):
+    src = write_result(chip_doc, tmp_path / "r.json")
+    doc = json.loads(src.read_text())
+    doc["metrics"]["Re"] = 0.99
+    src.write_text(json.dumps(doc))
+    with pytest.raises(ResultFileError, match="content hash"):
+        lb.submit(src, root)
+    assert not any((root / "entries").iterdir())
+
+
+def test_submit_refuses_other_versions_and_seeds(chip_doc, root, tmp_path):
+    other_version = write_result({**chip_doc, "benchmark_version": 1}, tmp_path / "v1.json")
+    with pytest.raises(lb.SubmitError, match="benchmark version 1"):
+        lb.submit(other_version, root)
+    seed = Seed(5, "public")
+    doc = {**chip_doc, "seed": {"kind": "public", "value": 5, "fingerprint": seed.fingerprint}}
+    with pytest.raises(lb.SubmitError, match="not the public test seed 2023"):
+        lb.submit(write_result(doc, tmp_path / "s5.json"), root)
+    hidden = {
+        **chip_doc,
+        "seed": {"kind": "hidden", "value": None, "fingerprint": Seed(BIG_SEED, "hidden").fingerprint},
+    }
+    with pytest.raises(lb.SubmitError, match="not the leaderboard's"):
+        lb.submit(write_result(hidden, tmp_path / "h.json"), root)
+    (root / "hidden_seed.sha256").write_text(Seed(BIG_SEED, "hidden").fingerprint + "\n")
+    assert lb.submit(write_result(hidden, tmp_path / "h.json"), root).name == "chipper.verified.json"
+
+
+def test_ties_share_a_rank(chip_doc, root):
+    for name, re, ci in [("a", 0.60, (0.57, 0.63)), ("b", 0.58, (0.55, 0.61)), ("c", 0.40, (0.37, 0.43))]:
+        write_result(variant(chip_doc, name, re, ci), root / "entries" / "chip" / f"{name}.self.json")
+    rows = lb.ranked("Chip-v0", verified=False, root=root)
+    assert [(r["doc"]["agent"]["name"], r["rank"], r["tied"]) for r in rows] == [
+        ("a", 1, True),
+        ("b", 1, True),
+        ("c", 3, False),
+    ]
+    assert lb.tied(rows[0]["doc"], rows[1]["doc"]) and not lb.tied(rows[1]["doc"], rows[2]["doc"])
+    assert "| 1 (tie) | a |" in lb.build_markdown(root)
+
+
+def test_build_twice_gives_the_same_bytes(chip_doc, root, tmp_path):
+    write_result(chip_doc, root / "entries" / "chip" / "chipper.self.json")
+    media = tmp_path / "media"
+    media.mkdir()
+    (media / "kick.png").write_bytes(b"\x89PNG fake")
+    first = [p.read_bytes() for p in lb.build(root, media)]
+    second = [p.read_bytes() for p in lb.build(root, media)]
+    assert first == second
+    assert (root / "site" / "media" / "kick.png").exists()
+
+
+def test_verify_records_a_verified_entry(root, tmp_path, monkeypatch, capsys):
+    from football_bench.cli import main
+
+    monkeypatch.setenv(HIDDEN_SEED_ENV, str(BIG_SEED))
+    monkeypatch.setattr(lb, "LEADERBOARD_DIR", root)
+    assert main(["leaderboard", "register-seed"]) == 0
+    agent = tmp_path / "chipper.py"
+    agent.write_text(
+        "import numpy as np\nfrom football_bench.tasks import kick_to_action\n"
+        "class Agent:\n    name = 'chipper'\n    def __init__(self, spec): pass\n"
+        "    def act(self, obs):\n        v = np.column_stack([-obs[:, :2] / 1.25, np.full(len(obs), 8.0)])\n"
+        "        return kick_to_action(v, np.zeros_like(v)).astype(np.float32)\n"
+    )
+    assert main(["leaderboard", "verify", str(agent), "--task", "chip", "--quiet"]) == 0
+    entry = read_result(root / "entries" / "chip" / "chipper.verified.json")
+    assert entry["seed"]["kind"] == "hidden" and entry["seed"]["value"] is None
+    assert "Re" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(shutil.which("chromedriver") is None, reason="Debian's chromium-driver is installed by setup.sh")
+def test_site_in_headless_chromium(chip_doc, root, tmp_path):
+    from selenium import webdriver
+    from selenium.webdriver.common.by import By
+
+    names = ["alpha", "bravo", "charlie", "delta"]
+    for i, name in enumerate(names):
+        re = 0.2 + 0.15 * i
+        write_result(
+            variant(chip_doc, name, re, (re - 0.03, re + 0.03)), root / "entries" / "chip" / f"{name}.self.json"
+        )
+    lb.build(root, tmp_path / "no-media")
+    options = webdriver.ChromeOptions()
+    for flag in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-dev-shm-usage",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        f"--user-data-dir={tmp_path / 'profile'}",
+    ):
+        options.add_argument(flag)
+    options.binary_location = shutil.which("chromium")
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(
+        service=webdriver.ChromeService(executable_path=shutil.which("chromedriver")), options=options
+    )
+    try:
+        driver.get((root / "site" / "index.html").as_uri())
+
+        def column(index: int) -> list[str]:
+            return [
+                r.find_elements(By.TAG_NAME, "td")[index].text
+                for r in driver.find_elements(By.CSS_SELECTOR, "#chip-self tbody tr")
+            ]
+
+        assert sorted(column(1)) == names
+        assert column(1) == ["delta", "charlie", "bravo", "alpha"]  # ranked by Re
+        header = driver.find_elements(By.CSS_SELECTOR, "#chip-self th")[1]
+        header.click()
+        assert column(1) == sorted(names)
+        header.click()
+        assert column(1) == sorted(names, reverse=True)
+        driver.find_elements(By.CSS_SELECTOR, "#chip-self th")[3].click()  # Re, ascending
+        assert column(1) == ["alpha", "bravo", "charlie", "delta"]
+        errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+        assert errors == []
+    finally:
+        driver.quit()
