@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 
 import numpy as np
 import pytest
@@ -12,8 +13,8 @@ from football_bench.algorithms.train import train_irrl
 
 
 class NoisyTarget:
-    """A one-step problem with a known optimum: reward -|a - a*(s)|^2 + N(0, 0.1^2), with
-    a*(s) = (0.5 s0, -0.4 s1, 0.3, 0, -0.2 s0 s1, 0.1)."""
+    """A one-step problem with a known optimum: reward -|a - a*(s)| + N(0, 0.1^2), with
+    a*(s) = (0.5 s0, -0.4 s1, 0.3, 0, -0.2 s0 s1, 0.1); like the kicks' rewards, a cusp at the optimum."""
 
     obs_low, obs_high = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
 
@@ -26,16 +27,16 @@ class NoisyTarget:
         return rng.uniform(-1, 1, (n, 2))
 
     def score(self, states, actions, rng, repeats):
-        err = np.sum((actions - self.optimum(states)) ** 2, axis=1, keepdims=True)
-        rewards = -err + rng.normal(0.0, 0.1, (len(states), repeats))
-        return rewards, np.repeat(err < 0.01, repeats, axis=1)
+        dist = np.linalg.norm(actions - self.optimum(states), axis=1, keepdims=True)
+        rewards = -dist + rng.normal(0.0, 0.1, (len(states), repeats))
+        return rewards, np.repeat(dist < 0.1, repeats, axis=1)
 
 
 def small_config(**kw) -> IRRLConfig:
     base = dict(
-        total_samples=12_000,
+        total_samples=8_000,
         states_per_iteration=128,
-        critic_updates_per_iteration=16,
+        critic_updates_per_iteration=32,
         batch_size=128,
         hidden=[64, 64],
         actor_lr=1e-3,
@@ -82,25 +83,25 @@ def test_train_run_resumes_to_the_same_curve(tmp_path):
         n_validation_states=100,
         hidden=[32, 32],
         warmup_samples=256,
+        time_budget_s=600.0,
     )
     straight = train_irrl(config, tmp_path / "straight", progress=False)
-    half = IRRLConfig(**{**config.__dict__, "total_samples": 2 * 512})
-    train_irrl(half, tmp_path / "resumed", progress=False)
-    with pytest.raises(ValueError, match="another config"):
-        train_irrl(config, tmp_path / "resumed", resume=True, progress=False)
-    resumed_cfg = IRRLConfig(**{**config.__dict__})
-    # Resuming with the longer budget is the point of --resume: only total_samples / time_budget_s may grow.
-    assert resumed_cfg.total_samples > half.total_samples
+    train_irrl(dataclasses.replace(config, total_samples=2 * 512), tmp_path / "resumed", progress=False)
     with pytest.raises(ValueError, match="already holds a run"):
-        train_irrl(half, tmp_path / "resumed", progress=False)
+        train_irrl(config, tmp_path / "resumed", progress=False)
+    with pytest.raises(ValueError, match="other settings \\(critic_lr\\)"):
+        train_irrl(dataclasses.replace(config, critic_lr=0.1), tmp_path / "resumed", resume=True, progress=False)
+    resumed = train_irrl(config, tmp_path / "resumed", resume=True, progress=False)
 
     def curve(name):
         with open(tmp_path / name / "curve.csv") as f:
-            return [(r["samples"], r["val_re"], r["val_reward"]) for r in csv.DictReader(f)]
+            return [(r["samples"], r["val_re"], r["val_reward"], r["critic_loss"]) for r in csv.DictReader(f)]
 
-    assert straight["samples"] == 3 * 512
-    assert (tmp_path / "straight" / "policy.pt").exists() and (tmp_path / "straight" / "curve.png").exists()
+    assert straight["samples"] == resumed["samples"] == 3 * 512
+    assert curve("resumed") == curve("straight")  # the RNG streams, optimizers and replay all came back
     assert len(curve("straight")) == 4
+    for name in ("policy.pt", "curve.png", "config.json", "summary.json"):
+        assert (tmp_path / "straight" / name).exists()
 
 
 def test_config_files_are_complete_and_typed():

@@ -33,3 +33,9 @@ class ActorAgent:
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
+
+def policy_agent(weights: Path, spec, name: str) -> ActorAgent:
+    """An agent for a run's ``policy.pt`` without writing an agent file (``evaluate runs/x/policy.pt``)."""
+    cls = type("RunAgent", (ActorAgent,), {"weights": Path(weights), "name": name})
+    return cls(spec)

@@ -87,8 +87,15 @@ def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, pr
     elapsed = 0.0
     if resume:
         saved = torch.load(checkpoint, weights_only=False)
-        if saved["config"] != dataclasses.asdict(config):
-            raise ValueError(f"{run_dir}: the checkpoint was made with another config; resume with the same settings.")
+        budget = {"total_samples", "time_budget_s"}  # a resumed run may be given more of these, nothing else
+        mismatch = sorted(
+            k for k, v in dataclasses.asdict(config).items() if k not in budget and saved["config"][k] != v
+        )
+        if mismatch:
+            raise ValueError(
+                f"{run_dir}: the checkpoint was made with other settings ({', '.join(mismatch)}); resume with the "
+                "same ones (only --total-samples and --time-budget may change)."
+            )
         learner.load_state_dict(saved["learner"])
         rows, elapsed = saved["curve"], saved["elapsed_s"]
     (run_dir / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1) + "\n")

@@ -80,11 +80,14 @@ class LoadedAgent:
 
 
 def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
-    """Import the agent file at ``path`` and construct its ``Agent(spec)``."""
+    """Import the agent file at ``path`` and construct its ``Agent(spec)``; a ``.pt`` file is a
+    training run's policy, acted on by its actor."""
     path = Path(path)
     if not path.is_file():
         raise AgentError(f"{path}: no such agent file. Pass the path of a Python file that defines `class Agent`.")
     source = path.read_bytes()
+    if path.suffix == ".pt":
+        return _load_policy(path, spec, source)
     module_name = f"football_bench_agent_{hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]}"
     try:
         compile(source, str(path), "exec")
@@ -119,6 +122,18 @@ def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
     if not callable(getattr(agent, "act", None)):
         raise AgentError(f"{path}: `Agent` has no `act(obs)` method. Add one that returns actions (n, 6).")
     name = str(getattr(agent, "name", path.stem))
+    return LoadedAgent(agent, name, path, hashlib.sha256(source).hexdigest())
+
+
+def _load_policy(path: Path, spec: TaskSpec, source: bytes) -> LoadedAgent:
+    """A training run's ``policy.pt``, acted on by its actor; named after the run directory."""
+    from football_bench.algorithms.policy import policy_agent
+
+    name = path.parent.name if path.name == "policy.pt" else path.stem
+    try:
+        agent = policy_agent(path, spec, name)
+    except Exception as exc:
+        raise AgentError(f"{path}: not a policy file of `football-bench train` ({_describe(exc)}).") from exc
     return LoadedAgent(agent, name, path, hashlib.sha256(source).hexdigest())
 
 
