@@ -13,6 +13,7 @@ from __future__ import annotations
 import html
 import json
 import shutil
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -128,6 +129,15 @@ def _cells(row: dict[str, Any]) -> list[str]:
 HEADERS = ["rank", "agent", "category", "Re % [95 % CI]", "R_r mean %", "R_r worst %", "t_a [s/m]", "samples", "status"]
 
 
+def _tables(root: Path) -> Iterator[tuple[str, bool, list[dict[str, Any]]]]:
+    """The non-empty tables: for each task, verified entries first, then self-reported ones."""
+    for task_id in TASK_IDS:
+        for verified in (True, False):
+            rows = ranked(task_id, verified, root)
+            if rows:
+                yield task_id, verified, rows
+
+
 def build_markdown(root: Path | None = None) -> str:
     root = LEADERBOARD_DIR if root is None else root
     lines = [
@@ -137,19 +147,15 @@ def build_markdown(root: Path | None = None) -> str:
         "Re: success rate over the 1,000 test states (Wilson 95 % interval). Entries whose intervals overlap are",
         "marked as tied and share a rank. Verified entries were evaluated on the hidden seed.",
     ]
-    for task_id in TASK_IDS:
-        for verified in (True, False):
-            rows = ranked(task_id, verified, root)
-            if not rows:
-                continue
-            lines += [
-                "",
-                f"## {task_id} — {'verified' if verified else 'self-reported'}",
-                "",
-                "| " + " | ".join(HEADERS) + " |",
-                "|" + "---|" * len(HEADERS),
-            ]
-            lines += ["| " + " | ".join(_cells(r)) + " |" for r in rows]
+    for task_id, verified, rows in _tables(root):
+        lines += [
+            "",
+            f"## {task_id} — {'verified' if verified else 'self-reported'}",
+            "",
+            "| " + " | ".join(HEADERS) + " |",
+            "|" + "---|" * len(HEADERS),
+        ]
+        lines += ["| " + " | ".join(_cells(r)) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -204,27 +210,21 @@ def build_site(root: Path | None = None, media: Path | None = None) -> str:
         "<p>Generated from <code>leaderboard/entries/</code>. Click a column header to sort. Re: success rate over "
         "1,000 test states with its Wilson 95 % interval; overlapping intervals are marked as ties.</p>",
     ]
-    for task_id in TASK_IDS:
-        for verified in (True, False):
-            rows = ranked(task_id, verified, root)
-            if not rows:
-                continue
-            label = "verified" if verified else "self-reported"
-            table_id = f"{task_id.split('-')[0].lower()}-{'verified' if verified else 'self'}"
-            parts.append(f"<h2>{html.escape(task_id)} — {label}</h2>")
+    for task_id, verified, rows in _tables(root):
+        label = "verified" if verified else "self-reported"
+        table_id = f"{task_id.split('-')[0].lower()}-{'verified' if verified else 'self'}"
+        parts.append(f"<h2>{html.escape(task_id)} — {label}</h2>")
+        parts.append(
+            f'<table class="board" id="{table_id}"><thead><tr>'
+            + "".join(f"<th>{html.escape(h)}</th>" for h in HEADERS)
+            + "</tr></thead><tbody>"
+        )
+        for row in rows:
+            cells = zip(_cells(row), _sort_values(row), strict=True)
             parts.append(
-                f'<table class="board" id="{table_id}"><thead><tr>'
-                + "".join(f"<th>{html.escape(h)}</th>" for h in HEADERS)
-                + "</tr></thead><tbody>"
+                "<tr>" + "".join(f'<td data-value="{html.escape(v)}">{html.escape(c)}</td>' for c, v in cells) + "</tr>"
             )
-            for row in rows:
-                cells = zip(_cells(row), _sort_values(row), strict=True)
-                parts.append(
-                    "<tr>"
-                    + "".join(f'<td data-value="{html.escape(v)}">{html.escape(c)}</td>' for c, v in cells)
-                    + "</tr>"
-                )
-            parts.append("</tbody></table>")
+        parts.append("</tbody></table>")
     images = sorted(p.name for p in media.glob("*.png")) if media.is_dir() else []
     if images:
         parts.append("<h2>Learning curves, landing plots and kicks</h2>")
