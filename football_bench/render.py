@@ -156,11 +156,11 @@ class SceneRenderer:
             for k, point in enumerate(trail[::-1]):
                 if scene.ngeom >= scene.maxgeom:
                     break
-                alpha = 0.55 * (1.0 - k / max(len(trail), 1))
+                alpha = 0.85 * (1.0 - k / max(len(trail), 1))
                 mujoco.mjv_initGeom(
                     scene.geoms[scene.ngeom],
                     mujoco.mjtGeom.mjGEOM_SPHERE,
-                    np.array([0.05, 0, 0]),
+                    np.array([0.09, 0, 0]),
                     point,
                     np.eye(3).ravel(),
                     np.array([1.0, 0.85, 0.2, alpha], dtype=np.float32),
@@ -240,15 +240,7 @@ def write_media(frames: list[np.ndarray], path: str | Path, fps: int = FPS) -> P
     elif suffix == ".gif":
         iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
     elif suffix == ".mp4":
-        iio.imwrite(
-            path,
-            np.stack(frames),
-            fps=fps,
-            codec="libx264",
-            macro_block_size=8,
-            output_params=["-pix_fmt", "yuv420p"],
-            plugin="FFMPEG",
-        )
+        iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264", macro_block_size=8, plugin="FFMPEG")
     else:
         raise ValueError(f"{path}: unsupported output {suffix!r}; use .mp4, .gif or .png.")
     return path
