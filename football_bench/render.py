@@ -38,10 +38,40 @@ class RenderError(RuntimeError):
 
 def _gl_help(backend: str) -> str:
     return (
-        f"no off-screen OpenGL context could be opened with MUJOCO_GL={backend}. Install the Debian packages "
-        f"`{GL_PACKAGES.get(backend, GL_PACKAGES['egl'])}` (./setup.sh does), or try MUJOCO_GL=osmesa "
-        f"(package `{GL_PACKAGES['osmesa']}`). MUJOCO_GL must be set before mujoco is first imported."
+        f"no off-screen OpenGL context could be opened (EGL, then OSMesa). Install the Debian packages "
+        f"`{GL_PACKAGES['egl']}` for EGL or `{GL_PACKAGES['osmesa']}` for OSMesa (./setup.sh does both)."
     )
+
+
+def _backends() -> list[str]:
+    """Off-screen backends to try, in order: MUJOCO_GL's choice, then EGL, then OSMesa."""
+    first = os.environ.get("MUJOCO_GL", "egl").lower()
+    return list(dict.fromkeys([b for b in (first, "egl", "osmesa") if b in GL_PACKAGES]))
+
+
+def _open_renderer(model: mujoco.MjModel, width: int, height: int) -> tuple[mujoco.Renderer, str]:
+    """A renderer on the first off-screen backend that opens.
+
+    MuJoCo picks its GL backend once, when it is first imported; a program that imported
+    mujoco before MUJOCO_GL was set would get GLFW, which needs a display. So the backend's
+    context class is chosen here explicitly for each try.
+    """
+    import importlib
+
+    from mujoco.rendering.classic import gl_context
+
+    chosen = gl_context.GLContext
+    failures = []
+    try:
+        for backend in _backends():
+            try:
+                gl_context.GLContext = importlib.import_module(f"mujoco.{backend}").GLContext
+                return mujoco.Renderer(model, height, width), backend
+            except Exception as exc:  # missing libraries raise ImportError, OSError or mujoco errors
+                failures.append(f"{backend}: {type(exc).__name__}: {exc}")
+    finally:
+        gl_context.GLContext = chosen
+    raise RenderError(_gl_help(_backends()[0]) + " Tried " + "; ".join(failures))
 
 
 @dataclass(frozen=True)
@@ -119,10 +149,7 @@ class SceneRenderer:
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width)
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, height)
         self.data = mujoco.MjData(self.model)
-        try:
-            self.renderer = mujoco.Renderer(self.model, height, width)
-        except Exception as exc:  # mujoco raises several kinds when no GL backend loads
-            raise RenderError(_gl_help(os.environ.get("MUJOCO_GL", "glfw"))) from exc
+        self.renderer, self.backend = _open_renderer(self.model, width, height)
         ball = self.model.body(K.BALL_BODY)
         self._ball_qpos = self.model.jnt_qposadr[ball.jntadr[0]]
         self._mocap = {

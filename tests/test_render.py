@@ -107,3 +107,33 @@ def test_evaluation_plots(tmp_path):
         for p in paths:
             image = iio.imread(p)
             assert image.shape[0] > 200 and image.std() > 10
+
+
+def test_osmesa_backend_renders_too():
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np\n"
+        "from football_bench.render import SceneRenderer, camera_for\n"
+        "from football_bench.tasks import get_task\n"
+        "r = SceneRenderer(get_task('pass'), 160, 120)\n"
+        "r.place(np.array([0., -20, 0, 0, 0]), np.array([0, -20, 0.11]), 0.0)\n"
+        "f = r.frame(camera_for('side', np.array([0, -20, 0.]), np.zeros(3)))\n"
+        "r.close()\n"
+        "print(r.backend, f.shape, round(float(f.std()), 1))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"} | {"MUJOCO_GL": "osmesa"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    backend, *_, std = out.stdout.split()
+    assert backend == "osmesa" and float(std) > 5, out.stderr[-2000:]
+
+
+def test_missing_gl_names_the_packages(monkeypatch):
+    import football_bench.render as render
+
+    monkeypatch.setattr(render, "_backends", lambda: ["egl"])
+    monkeypatch.setattr(render.mujoco, "Renderer", lambda *a, **k: (_ for _ in ()).throw(OSError("libEGL.so.1")))
+    with pytest.raises(render.RenderError, match=r"libegl1 libegl-mesa0 libgl1-mesa-dri.*libosmesa6"):
+        SceneRenderer(get_task("pass"), 64, 48)

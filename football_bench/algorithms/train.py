@@ -56,7 +56,7 @@ def plot_curve(rows: list[dict[str, float]], path: Path, title: str) -> None:
     ax2 = ax.twinx()
     ax2.plot(samples, [r["val_reward"] for r in rows], color="tab:orange", alpha=0.7, label="validation reward")
     ax2.set_ylabel("mean reward")
-    fig.legend(loc="lower right")
+    fig.legend(loc="center right", bbox_to_anchor=(0.86, 0.3), fontsize=8)
     ax.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
