@@ -112,9 +112,10 @@ def _train(args: argparse.Namespace) -> int:
 
 def _render(args: argparse.Namespace) -> int:
     from football_bench.evaluation import load_agent, task_spec
-    from football_bench.render import render_kicks, write_media
+    from football_bench.render import check_media_path, render_kicks, write_media
     from football_bench.tasks import get_task
 
+    check_media_path(args.out)
     task = get_task(args.task)
     loaded = load_agent(args.agent, task_spec(task))
     start = time.perf_counter()

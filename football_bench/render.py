@@ -255,11 +255,22 @@ def montage(clips: list[list[np.ndarray]]) -> list[np.ndarray]:
     return out
 
 
+MEDIA_SUFFIXES = (".mp4", ".gif", ".png")
+
+
+def check_media_path(path: str | Path) -> Path:
+    """``path`` if it names a supported output, else a ``ValueError`` (before any rendering)."""
+    path = Path(path)
+    if path.suffix.lower() not in MEDIA_SUFFIXES:
+        raise ValueError(f"{path}: unsupported output {path.suffix!r}; use .mp4, .gif or .png.")
+    return path
+
+
 def write_media(frames: list[np.ndarray], path: str | Path, fps: int = FPS) -> Path:
     """``.mp4`` (H.264 through imageio-ffmpeg), ``.gif``, or ``.png`` (the last frame)."""
     import imageio.v3 as iio
 
-    path = Path(path)
+    path = check_media_path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     suffix = path.suffix.lower()
     if suffix == ".png":
@@ -268,8 +279,6 @@ def write_media(frames: list[np.ndarray], path: str | Path, fps: int = FPS) -> P
         iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
     elif suffix == ".mp4":
         iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264", macro_block_size=8, plugin="FFMPEG")
-    else:
-        raise ValueError(f"{path}: unsupported output {suffix!r}; use .mp4, .gif or .png.")
     return path
 
 

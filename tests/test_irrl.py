@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+import torch
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
 from football_bench.algorithms.train import train_irrl
@@ -30,6 +31,15 @@ class NoisyTarget:
         dist = np.linalg.norm(actions - self.optimum(states), axis=1, keepdims=True)
         rewards = -dist + rng.normal(0.0, 0.1, (len(states), repeats))
         return rewards, np.repeat(dist < 0.1, repeats, axis=1)
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """The small networks here run fastest on one thread (and two threads thrash on a busy 2-core machine)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
 
 
 def small_config(**kw) -> IRRLConfig:

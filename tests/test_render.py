@@ -89,8 +89,8 @@ def test_render_cli_writes_files_that_read_back(tmp_path, suffix):
 
 
 def test_montage_tiles_several_kicks(tmp_path):
-    frames = render_kicks(get_task("chip"), Chipper(), "chipper", seed=0, n_states=4, width=640, height=480)
-    assert frames[0].shape == (480, 640, 3)
+    frames = render_kicks(get_task("chip"), Chipper(), "chipper", seed=0, n_states=4, width=320, height=240)
+    assert frames[0].shape == (240, 320, 3)
 
 
 def test_unknown_camera_and_output_are_refused(tmp_path, capsys):
