@@ -98,7 +98,8 @@ def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
     module_spec = importlib.util.spec_from_file_location(module_name, path)
     module = importlib.util.module_from_spec(module_spec)
     sys.modules[module_name] = module
-    sys.path.insert(0, str(path.resolve().parent))
+    folder = str(path.resolve().parent)
+    sys.path.insert(0, folder)  # so that an agent file can import its siblings
     try:
         module_spec.loader.exec_module(module)
     except Exception as exc:
@@ -106,7 +107,7 @@ def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
             f"{path}: importing the file raised {_describe(exc)}. Fix the import so the file loads."
         ) from exc
     finally:
-        sys.path.pop(0)
+        sys.path.remove(folder)
     cls = getattr(module, "Agent", None)
     if cls is None or not callable(cls):
         raise AgentError(
