@@ -53,6 +53,8 @@ class IRRLConfig:
     actor_lr: float = 1e-4
     critic_lr: float = 1e-4
     """Adam learning rates (Table 4: 1e-4 for both)."""
+    lr_final_fraction: float = 1.0
+    """Both learning rates decay linearly to this fraction of their value at ``total_samples`` (1: constant)."""
     noise_start: float = 0.3
     noise_end: float = 0.02
     noise_decay_samples: int = 200_000
@@ -161,6 +163,10 @@ class IRRL:
             noise = self.rng_noise.normal(0.0, c.noise_std(self.samples), (len(states), 6))
             actions = np.clip(self.act(states) + noise, -1.0, 1.0).astype(np.float32)
         rewards, success = self.problem.score(states, actions, self.rng_flights, c.repeats)
+        scale = 1.0 - (1.0 - c.lr_final_fraction) * min(self.samples / max(c.total_samples, 1), 1.0)
+        for opt, lr in ((self.actor_opt, c.actor_lr), (self.critic_opt, c.critic_lr)):
+            for group in opt.param_groups:
+                group["lr"] = lr * scale
         self.replay.add(states.astype(np.float32), actions, rewards.mean(axis=1).astype(np.float32))
         self.samples += len(states)
         critic_loss = actor_q = 0.0
