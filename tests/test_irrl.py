@@ -93,6 +93,7 @@ def test_train_run_resumes_to_the_same_curve(tmp_path):
         n_validation_states=100,
         hidden=[32, 32],
         warmup_samples=256,
+        lr_final_fraction=1.0,  # a decay follows total_samples, which this test changes on resume
         time_budget_s=600.0,
     )
     straight = train_irrl(config, tmp_path / "straight", progress=False)

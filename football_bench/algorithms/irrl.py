@@ -54,7 +54,8 @@ class IRRLConfig:
     critic_lr: float = 1e-4
     """Adam learning rates (Table 4: 1e-4 for both)."""
     lr_final_fraction: float = 1.0
-    """Both learning rates decay linearly to this fraction of their value at ``total_samples`` (1: constant)."""
+    """Both learning rates decay linearly to this fraction of their value at ``total_samples`` (1: constant).
+    The schedule follows ``total_samples``: resuming a run with a larger total stretches it."""
     noise_start: float = 0.3
     noise_end: float = 0.02
     noise_decay_samples: int = 200_000
