@@ -11,7 +11,6 @@ same bytes.
 from __future__ import annotations
 
 import html
-import json
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -249,8 +248,3 @@ def build(root: Path | None = None, media: Path | None = None) -> list[Path]:
     index = site / "index.html"
     index.write_text(build_site(root, media))
     return [readme, index]
-
-
-def summary(root: Path | None = None) -> str:
-    root = LEADERBOARD_DIR if root is None else root
-    return json.dumps([{"task": e.key[0], "agent": e.key[1], "status": e.key[2]} for e in entries(root)], indent=1)
