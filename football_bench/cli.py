@@ -86,27 +86,63 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from football_bench.algorithms.irrl import IRRLConfig
-    from football_bench.algorithms.train import train_irrl
-
     overrides = {
         "seed": args.seed,
         "total_samples": args.total_samples,
         "time_budget_s": args.time_budget,
-        "repeats": args.k,
-        "target_networks": True if args.target_networks else None,
+        "eval_every_samples": args.eval_every,
+        "n_validation_states": args.validation_states,
     }
-    config = (
-        IRRLConfig.from_toml(args.config, **overrides)
-        if args.config
-        else IRRLConfig.for_task(args.task, args.setting, **overrides)
-    )
+    if args.algorithm == "irrl":
+        from football_bench.algorithms.irrl import IRRLConfig
+        from football_bench.algorithms.train import train_irrl as train
+
+        overrides.update(repeats=args.k, target_networks=True if args.target_networks else None)
+        config = (
+            IRRLConfig.from_toml(args.config, **overrides)
+            if args.config
+            else IRRLConfig.for_task(args.task, args.setting, **overrides)
+        )
+        label = f"{args.task}-{config.setting}"
+    else:
+        from football_bench.algorithms.baselines import BaselineConfig
+        from football_bench.algorithms.baselines import train_baseline as train
+
+        if args.k is not None or args.target_networks or args.setting != "fast":
+            raise ValueError("--k, --target-networks and --setting are IRRL's; the baselines take --config.")
+        overrides["task"] = args.task
+        if args.config:
+            config = BaselineConfig.from_toml(args.config, **overrides)
+            if config.algorithm != args.algorithm:
+                raise ValueError(f"{args.config} is a config for {config.algorithm!r}, not {args.algorithm!r}.")
+        else:
+            config = BaselineConfig.for_algorithm(args.algorithm, **overrides)
+        label = args.task
     if config.task != args.task:
         raise ValueError(f"{args.config} is a config for {config.task!r}, not {args.task!r}.")
-    out = args.out or Path("runs") / f"{args.algorithm}-{args.task}-{config.setting}-seed{config.seed}"
-    summary = train_irrl(config, out, resume=args.resume, progress=not args.quiet)
+    out = args.out or Path("runs") / f"{args.algorithm}-{label}-seed{config.seed}"
+    summary = train(config, out, resume=args.resume, progress=not args.quiet)
     print(json.dumps(summary, indent=1))
     print(f"run written to {out}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from football_bench.reproduce import reproduce
+
+    _, failed = reproduce(
+        args.budget,
+        out=args.out,
+        report_path=args.report,
+        jobs=args.jobs,
+        algorithms=tuple(args.algorithms) if args.algorithms else None,
+        tasks=tuple(_tasks(args.task)),
+        seeds=tuple(args.seeds) if args.seeds else None,
+        report_only=args.report_only,
+    )
+    if failed:
+        print(f"football-bench: error: {len(failed)} runs failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -213,20 +249,37 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(run=_evaluate)
 
-    tr = sub.add_parser("train", help="train a learning agent (IRRL) with validation, checkpoints and curves")
-    tr.add_argument("algorithm", choices=["irrl"])
+    tr = sub.add_parser(
+        "train", help="train a learning agent (IRRL or an SB3 baseline) with validation, checkpoints and curves"
+    )
+    tr.add_argument("algorithm", choices=["irrl", "ddpg", "ppo", "td3", "sac"])
     tr.add_argument("--task", choices=TASK_CHOICES, required=True)
-    tr.add_argument("--setting", choices=["fast", "paper"], default="fast", help="the task's config (default fast)")
-    tr.add_argument("--config", type=Path, help="a TOML config instead of the task's default")
+    tr.add_argument("--setting", choices=["fast", "paper"], default="fast", help="IRRL's config (default fast)")
+    tr.add_argument("--config", type=Path, help="a TOML config instead of the default one")
     tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>-<setting>-seed<seed>)")
     tr.add_argument("--seed", type=int)
     tr.add_argument("--total-samples", type=int, help="training states (default: the config's, 300k)")
     tr.add_argument("--time-budget", type=float, help="wall-clock budget in seconds (default: the config's)")
+    tr.add_argument("--eval-every", type=int, help="validation interval in training states (default: the config's)")
+    tr.add_argument("--validation-states", type=int, help="validation states per point (default: the config's)")
     tr.add_argument("--k", type=int, help="flights averaged per (state, action); 1 is the no-averaging ablation")
     tr.add_argument("--target-networks", action="store_true", help="ablation: train with target networks")
     tr.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(run=_train)
+
+    from football_bench.reproduce import ALGORITHMS
+
+    rp = sub.add_parser("reproduce", help="train IRRL, its K=1 ablation and the baselines over seeds; write the report")
+    rp.add_argument("--budget", choices=["smoke", "full"], required=True, help="smoke: minutes (CI); full: 300k each")
+    rp.add_argument("--out", type=Path, help="runs folder (default results/reproduce-full or runs/reproduce-smoke)")
+    rp.add_argument("--report", type=Path, help="markdown report (default docs/results.md for full, OUT/results.md)")
+    rp.add_argument("--jobs", type=int, default=1, help="training runs at once, the cores shared among them")
+    rp.add_argument("--algorithms", nargs="+", choices=ALGORITHMS, help="a subset (default all)")
+    rp.add_argument("--task", choices=[*TASK_CHOICES, "all"], default="all")
+    rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")
+    rp.add_argument("--report-only", action="store_true", help="train nothing; report the runs finished so far")
+    rp.set_defaults(run=_reproduce)
 
     rd = sub.add_parser("render", help="render an agent's kick(s) off-screen to .mp4, .gif or .png")
     rd.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
@@ -261,9 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    for name in ("kicks", "flights", "batch", "states", "width", "height"):
-        if getattr(args, name, 1) < 1:
-            print(f"football-bench: error: --{name} must be at least 1", file=sys.stderr)
+    for name in ("kicks", "flights", "batch", "states", "width", "height", "eval_every", "validation_states", "jobs"):
+        if getattr(args, name, None) is not None and getattr(args, name) < 1:
+            print(f"football-bench: error: --{name.replace('_', '-')} must be at least 1", file=sys.stderr)
             return 2
     from football_bench.evaluation import AgentError, CompareError, ResultFileError
     from football_bench.leaderboard import SubmitError

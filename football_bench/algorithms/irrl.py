@@ -237,6 +237,11 @@ class IRRL:
         torch.set_rng_state(d["torch_rng"])
         self.samples, self.critic_updates = int(d["samples"]), int(d["critic_updates"])
 
+    def network_params(self) -> int:
+        """Parameters of every network the learner keeps (actor, critic and any target copies)."""
+        nets = [n for n in (self.actor, self.critic, self.target_actor, self.target_critic) if n is not None]
+        return sum(p.numel() for n in nets for p in n.parameters())
+
     def policy_weights(self) -> dict[str, Any]:
         """What a reference agent needs: the (greedy) actor's weights and architecture."""
         actor = self.target_actor or self.actor

@@ -1,4 +1,8 @@
-"""Reference agents backed by a trained actor: the weights file is next to the agent file."""
+"""Reference agents backed by a trained network: the weights file is next to the agent file.
+
+A ``policy.pt`` of ``football-bench train`` holds the acting network only: IRRL's actor, or
+(with an ``algorithm`` key) the acting part of a Stable-Baselines3 policy.
+"""
 
 from __future__ import annotations
 
@@ -12,9 +16,9 @@ from football_bench.algorithms.networks import Actor
 
 
 class ActorAgent:
-    """An agent that acts with a saved actor (``policy.pt`` of a training run).
+    """An agent that acts with a saved policy (``policy.pt`` of a training run), deterministically.
 
-    Subclasses set ``weights`` (a path) and ``name``; ``act`` is the deterministic actor.
+    Subclasses set ``weights`` (a path) and ``name``.
     """
 
     weights: ClassVar[Path]
@@ -25,14 +29,21 @@ class ActorAgent:
         saved = torch.load(self.weights, weights_only=True)
         if saved["task"] != spec.task_name:
             raise ValueError(f"{self.weights.name} was trained on {saved['task']!r}, not {spec.task_name!r}.")
-        self.actor = Actor(spec.obs_low, spec.obs_high, tuple(saved["hidden"]))
-        self.actor.load_state_dict(saved["state_dict"])
-        self.actor.eval()
         self.training_samples = int(saved["samples"])
+        if "algorithm" in saved:
+            from football_bench.algorithms.baselines import load_acting_policy
+
+            policy = load_acting_policy(saved, spec.observation_space)
+            self._act = lambda obs: policy.predict(obs.astype(np.float32), deterministic=True)[0]
+        else:
+            actor = Actor(spec.obs_low, spec.obs_high, tuple(saved["hidden"]))
+            actor.load_state_dict(saved["state_dict"])
+            actor.eval()
+            self._act = lambda obs: actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+        return self._act(obs)
 
 
 def policy_agent(weights: Path, spec, name: str) -> ActorAgent:

@@ -1,8 +1,9 @@
 """Training runs: validation, checkpoints and resume, learning curves, progress.
 
 A run directory holds ``config.json`` (every hyperparameter of the run), ``curve.csv``
-(samples, wall time, validation Re and reward, ...), ``curve.png``, ``checkpoint.pt``
-(everything needed to resume exactly) and, at the end, ``policy.pt`` and ``summary.json``.
+(samples, wall time, validation Re and reward, ...), ``curve.png``, a checkpoint (everything
+needed to resume) and, at the end, ``policy.pt`` (what an agent acts with) and
+``summary.json``. IRRL and the Stable-Baselines3 baselines share this layout.
 """
 
 from __future__ import annotations
@@ -10,9 +11,11 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -21,20 +24,24 @@ import torch
 from tqdm import tqdm
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
-from football_bench.algorithms.problem import TaskProblem
+from football_bench.algorithms.problem import OneStepProblem, TaskProblem
 
 CURVE_FIELDS = ("samples", "wall_time_s", "val_re", "val_reward", "train_success", "critic_loss", "noise_std")
+BUDGET_FIELDS = frozenset({"total_samples", "time_budget_s"})
+"""The settings a resumed run may change: it may be given more samples or more time, nothing else."""
+
+Act = Callable[[np.ndarray], np.ndarray]
 
 
-def validate(learner: IRRL, problem: TaskProblem, n: int, seed: int) -> tuple[float, float]:
+def validate(act: Act, problem: OneStepProblem, n: int, seed: int) -> tuple[float, float]:
     """Greedy policy on ``n`` validation states, one flight each; the same states and flights every time."""
     states_rng, flights_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     states = problem.sample_states(states_rng, n)
-    rewards, success = problem.score(states, learner.act(states), flights_rng, 1)
+    rewards, success = problem.score(states, act(states), flights_rng, 1)
     return float(success.mean()), float(rewards.mean())
 
 
-def _atomic_save(obj: Any, path: Path) -> None:
+def atomic_save(obj: Any, path: Path) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     torch.save(obj, tmp)
     os.replace(tmp, path)
@@ -72,78 +79,109 @@ def time_to_fraction(rows: list[dict[str, float]], fraction: float) -> dict[str,
     return {"samples": None, "wall_time_s": None}
 
 
-def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, progress: bool = True) -> dict:
-    """Train IRRL under ``config`` into ``run_dir``; returns the run's summary."""
-    run_dir = Path(run_dir)
-    checkpoint = run_dir / "checkpoint.pt"
+def check_run_dir(run_dir: Path, checkpoint: Path, resume: bool) -> None:
+    """Refuse to overwrite a run, or to resume one that is not there."""
     if checkpoint.exists() and not resume:
         raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it, or choose another --out.")
     if resume and not checkpoint.exists():
         raise ValueError(f"{run_dir} holds no checkpoint to resume from.")
     run_dir.mkdir(parents=True, exist_ok=True)
+
+
+def check_same_settings(run_dir: Path, saved: dict[str, Any], config: dict[str, Any]) -> None:
+    mismatch = sorted(k for k, v in config.items() if k not in BUDGET_FIELDS and saved.get(k) != v)
+    if mismatch:
+        raise ValueError(
+            f"{run_dir}: the checkpoint was made with other settings ({', '.join(mismatch)}); resume with the "
+            "same ones (only --total-samples and --time-budget may change)."
+        )
+
+
+class Curve:
+    """A run's learning curve: validation points written to ``curve.csv`` and ``curve.png`` as they come."""
+
+    def __init__(self, run_dir: Path, title: str, rows: list[dict[str, float]], elapsed_s: float) -> None:
+        self.run_dir, self.title, self.rows = run_dir, title, rows
+        self._before_s, self._start = elapsed_s, time.perf_counter()
+
+    @property
+    def elapsed_s(self) -> float:
+        """Wall time of the run so far, earlier sessions of a resumed run included."""
+        return self._before_s + time.perf_counter() - self._start
+
+    def record(self, samples: int, val: tuple[float, float], stats: dict[str, float]) -> None:
+        self.rows.append(
+            {
+                "samples": samples,
+                "wall_time_s": round(self.elapsed_s, 3),
+                "val_re": val[0],
+                "val_reward": val[1],
+                **{k: float(stats.get(k, math.nan)) for k in CURVE_FIELDS[4:]},
+            }
+        )
+        with open(self.run_dir / "curve.csv", "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
+            writer.writeheader()
+            writer.writerows(self.rows)
+        plot_curve(self.rows, self.run_dir / "curve.png", self.title)
+
+    def summary(self, **fields: Any) -> dict[str, Any]:
+        """Write and return ``summary.json``: ``fields`` and the curve's final, best and 90 / 95 % points."""
+        summary = {
+            **fields,
+            "samples": self.rows[-1]["samples"],
+            "wall_time_s": self.rows[-1]["wall_time_s"],
+            "final_val_re": self.rows[-1]["val_re"],
+            "best_val_re": max(r["val_re"] for r in self.rows),
+            "to_90pct_of_final": time_to_fraction(self.rows, 0.90),
+            "to_95pct_of_final": time_to_fraction(self.rows, 0.95),
+        }
+        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+        return summary
+
+
+def progress_bar(total: int, initial: int, progress: bool, desc: str) -> tqdm:
+    return tqdm(total=total, initial=initial, unit="state", disable=not progress, file=sys.stderr, desc=desc)
+
+
+def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, progress: bool = True) -> dict:
+    """Train IRRL under ``config`` into ``run_dir``; returns the run's summary."""
+    run_dir = Path(run_dir)
+    checkpoint = run_dir / "checkpoint.pt"
+    check_run_dir(run_dir, checkpoint, resume)
     problem = TaskProblem(config.task, config.engine)
     learner = IRRL(config, problem)
     rows: list[dict[str, float]] = []
     elapsed = 0.0
     if resume:
         saved = torch.load(checkpoint, weights_only=False)
-        budget = {"total_samples", "time_budget_s"}  # a resumed run may be given more of these, nothing else
-        mismatch = sorted(
-            k for k, v in dataclasses.asdict(config).items() if k not in budget and saved["config"][k] != v
-        )
-        if mismatch:
-            raise ValueError(
-                f"{run_dir}: the checkpoint was made with other settings ({', '.join(mismatch)}); resume with the "
-                "same ones (only --total-samples and --time-budget may change)."
-            )
+        check_same_settings(run_dir, saved["config"], dataclasses.asdict(config))
         learner.load_state_dict(saved["learner"])
         rows, elapsed = saved["curve"], saved["elapsed_s"]
     (run_dir / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1) + "\n")
+    curve = Curve(run_dir, f"IRRL on {problem.task.id} ({config.setting}, K={config.repeats})", rows, elapsed)
 
     def record(stats: dict[str, float]) -> None:
-        val_re, val_reward = validate(learner, problem, config.n_validation_states, config.validation_seed)
-        rows.append(
-            {
-                "samples": learner.samples,
-                "wall_time_s": round(elapsed + time.perf_counter() - start, 3),
-                "val_re": val_re,
-                "val_reward": val_reward,
-                "train_success": stats.get("train_success", 0.0),
-                "critic_loss": stats.get("critic_loss", 0.0),
-                "noise_std": config.noise_std(learner.samples),
-            }
-        )
-        with open(run_dir / "curve.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=CURVE_FIELDS)
-            writer.writeheader()
-            writer.writerows(rows)
-        plot_curve(rows, run_dir / "curve.png", f"IRRL on {problem.task.id} ({config.setting}, K={config.repeats})")
+        val = validate(learner.act, problem, config.n_validation_states, config.validation_seed)
+        curve.record(learner.samples, val, {**stats, "noise_std": config.noise_std(learner.samples)})
 
     def save() -> None:
-        _atomic_save(
+        atomic_save(
             {
                 "config": dataclasses.asdict(config),
                 "learner": learner.state_dict(),
-                "curve": rows,
-                "elapsed_s": elapsed + time.perf_counter() - start,
+                "curve": curve.rows,
+                "elapsed_s": curve.elapsed_s,
             },
             checkpoint,
         )
 
-    start = time.perf_counter()
-    if not rows:
+    if not curve.rows:
         record({})
     next_eval = (learner.samples // config.eval_every_samples + 1) * config.eval_every_samples
-    bar = tqdm(
-        total=config.total_samples,
-        initial=learner.samples,
-        unit="state",
-        disable=not progress,
-        file=sys.stderr,
-        desc=f"IRRL {problem.task.id}",
-    )
+    bar = progress_bar(config.total_samples, learner.samples, progress, f"IRRL {problem.task.id}")
     stats: dict[str, float] = {}
-    while learner.samples < config.total_samples and elapsed + time.perf_counter() - start < config.time_budget_s:
+    while learner.samples < config.total_samples and curve.elapsed_s < config.time_budget_s:
         before = learner.samples
         stats = learner.iteration()
         bar.update(learner.samples - before)
@@ -151,23 +189,19 @@ def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, pr
             record(stats)
             save()
             next_eval += config.eval_every_samples
-            bar.set_postfix(val_Re=f"{100 * rows[-1]['val_re']:.1f}%", noise=f"{config.noise_std(learner.samples):.3f}")
+            noise = config.noise_std(learner.samples)
+            bar.set_postfix(val_Re=f"{100 * curve.rows[-1]['val_re']:.1f}%", noise=f"{noise:.3f}")
     bar.close()
-    if rows[-1]["samples"] != learner.samples:
+    if curve.rows[-1]["samples"] != learner.samples:
         record(stats)
     save()
     torch.save(learner.policy_weights(), run_dir / "policy.pt")
-    summary = {
-        "task": problem.task.id,
-        "setting": config.setting,
-        "repeats": config.repeats,
-        "target_networks": config.target_networks,
-        "samples": learner.samples,
-        "wall_time_s": rows[-1]["wall_time_s"],
-        "final_val_re": rows[-1]["val_re"],
-        "best_val_re": max(r["val_re"] for r in rows),
-        "to_90pct_of_final": time_to_fraction(rows, 0.90),
-        "to_95pct_of_final": time_to_fraction(rows, 0.95),
-    }
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    return summary
+    return curve.summary(
+        algorithm="irrl",
+        task=problem.task.id,
+        setting=config.setting,
+        repeats=config.repeats,
+        target_networks=config.target_networks,
+        seed=config.seed,
+        network_params=learner.network_params(),
+    )

@@ -1,0 +1,426 @@
+"""``football-bench reproduce``: the paper's comparison regenerated over training seeds.
+
+Trains IRRL, its K = 1 ablation and every SB3 baseline on both tasks over several seeds, each
+run a ``football-bench train`` child process (its CPU time and peak memory measured by the OS),
+evaluates every trained policy through the submission contract on the public seed, and
+writes a report: per-task tables (statistics over training seeds, never over evaluation
+episodes), learning curves with a band over seeds, and the model-based ceiling.
+
+Nothing is lost: finished runs are skipped, interrupted ones resume from their checkpoint,
+and the report covers whatever has finished, naming what has not.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import json
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from football_bench.algorithms.train import time_to_fraction
+from football_bench.evaluation import PUBLIC, evaluate, load_agent, read_result, task_spec, write_result
+from football_bench.tasks import get_task
+
+REPO = Path(__file__).resolve().parent.parent
+ALGORITHMS = ("irrl", "irrl-k1", "ddpg", "td3", "sac", "ppo")
+TASKS = ("pass", "chip")
+CEILING_RESULTS = REPO / "results" / "planner.{task}.json"
+BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
+PAPER = {
+    "pass": {"irrl": (98.2, 100.0, 0.0483), "ddpg": (79.3, 84.88, 0.0484), "ppo": (80.5, 96.88, 0.074)},
+    "chip": {"irrl": (97.7, 99.33, None), "ddpg": (91.1, 96.17, None), "ppo": (24.1, None, None)},
+}
+"""The paper's Re [%], R_r mean [%] and t_a [s/m] (SPEC §7)."""
+PAPER_TABLE5 = {"irrl": (2359, 4682), "ddpg": (3342, 6243), "ppo": (2408, 5455)}
+"""Table 5: computing time of 300k steps [s] and network weights [KB]."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much each run of a ``reproduce`` gets."""
+
+    name: str
+    total_samples: int
+    time_budget_s: float
+    eval_every_samples: int
+    n_validation_states: int
+    seeds: tuple[int, ...] = (0, 1, 2)
+
+
+BUDGETS = {
+    "smoke": Budget("smoke", 3_072, 60.0, 1_024, 200),
+    "full": Budget("full", 300_000, 900.0, 10_000, 1_000),
+}
+"""smoke: a few minutes for all 36 runs, to show the machinery works (its figures are not
+results). full: the paper's budget of 300k training states per run (Table 5), with the
+15-minute training budget of the IRRL issue."""
+
+
+@dataclass(frozen=True)
+class Run:
+    algorithm: str
+    task: str
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.algorithm}-{self.task}-seed{self.seed}"
+
+    def command(self, budget: Budget, run_dir: Path, resume: bool) -> list[str]:
+        algorithm, _, variant = self.algorithm.partition("-")
+        cmd = [sys.executable, "-m", "football_bench.cli", "train", algorithm, "--task", self.task]
+        cmd += ["--seed", str(self.seed), "--out", str(run_dir), "--quiet"]
+        cmd += ["--total-samples", str(budget.total_samples), "--time-budget", str(budget.time_budget_s)]
+        cmd += ["--eval-every", str(budget.eval_every_samples), "--validation-states", str(budget.n_validation_states)]
+        if variant == "k1":
+            cmd += ["--k", "1"]
+        return cmd + (["--resume"] if resume else [])
+
+
+def plan(budget: Budget, algorithms: tuple[str, ...], tasks: tuple[str, ...]) -> list[Run]:
+    """Seed-major order: the first seed of everything finishes first."""
+    return [Run(a, t, s) for s in budget.seeds for t in tasks for a in algorithms]
+
+
+def _finished(run_dir: Path) -> bool:
+    return all((run_dir / f).is_file() for f in ("summary.json", "resources.json", "result.json"))
+
+
+def _add_resources(run_dir: Path, rusage: Any, wall_s: float) -> None:
+    """Accumulate the child's CPU time and peak memory over the sessions of a (resumed) run."""
+    path = run_dir / "resources.json"
+    old = json.loads(path.read_text()) if path.is_file() else {"cpu_time_s": 0.0, "peak_rss_mib": 0.0, "sessions": 0}
+    old = {**old, "cpu_time_s": old["cpu_time_s"] or 0.0, "peak_rss_mib": old["peak_rss_mib"] or 0.0}
+    new = {
+        "cpu_time_s": round(old["cpu_time_s"] + rusage.ru_utime + rusage.ru_stime, 2),
+        "peak_rss_mib": round(max(old["peak_rss_mib"], rusage.ru_maxrss / 1024), 1),
+        "sessions": old["sessions"] + 1,
+        "last_session_wall_s": round(wall_s, 2),
+    }
+    tmp = run_dir / ".resources.json.tmp"
+    tmp.write_text(json.dumps(new, indent=1) + "\n")
+    tmp.replace(path)
+
+
+def _evaluate_run(run: Run, run_dir: Path) -> dict[str, Any]:
+    task = get_task(run.task)
+    loaded = load_agent(run_dir / "policy.pt", task_spec(task))
+    result = evaluate(
+        loaded.agent,
+        task,
+        seed=PUBLIC,
+        agent_name=run.name,
+        agent_file=loaded.path,
+        agent_sha256=loaded.sha256,
+        progress=False,
+    )
+    write_result(result.doc, run_dir / "result.json")
+    return result.doc
+
+
+def _log(message: str) -> None:
+    print(f"[reproduce {time.strftime('%H:%M:%S')}] {message}", flush=True)
+
+
+def _trained(run_dir: Path) -> bool:
+    return (run_dir / "summary.json").is_file() and (run_dir / "resources.json").is_file()
+
+
+def _evaluated(run: Run, run_dir: Path, failed: list[str]) -> dict[str, Any] | None:
+    try:
+        return _evaluate_run(run, run_dir)
+    except Exception as exc:
+        failed.append(run.name)
+        _log(f"{run.name}: evaluation FAILED: {exc}")
+        return None
+
+
+def execute(runs: list[Run], budget: Budget, out: Path, jobs: int) -> list[str]:
+    """Train and evaluate every unfinished run, ``jobs`` at a time; returns the failed runs' names."""
+    failed: list[str] = []
+    for run in runs:  # trained before an interruption, not yet evaluated
+        if _trained(out / "runs" / run.name) and not _finished(out / "runs" / run.name):
+            _evaluated(run, out / "runs" / run.name, failed)
+    todo = [r for r in runs if not _trained(out / "runs" / r.name)]
+    _log(f"{len(runs) - len(todo)} of {len(runs)} runs already trained; {len(todo)} to go, {jobs} at a time")
+    threads = str(max(1, (os.cpu_count() or 1) // jobs))
+    env = {**os.environ, "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads}
+    running: dict[int, tuple[Run, subprocess.Popen, float]] = {}  # the Popen kept: collected, it reaps its child
+    done, start = 0, time.perf_counter()
+    pending = list(todo)
+    while pending or running:
+        while pending and len(running) < jobs:
+            run = pending.pop(0)
+            run_dir = out / "runs" / run.name
+            resume = (run_dir / "checkpoint.pt").is_file()
+            run_dir.mkdir(parents=True, exist_ok=True)
+            with open(run_dir / "train.log", "a") as log:
+                proc = subprocess.Popen(run.command(budget, run_dir, resume), stdout=log, stderr=log, env=env, cwd=REPO)
+            running[proc.pid] = (run, proc, time.perf_counter())
+            _log(f"{run.name}: {'resumed' if resume else 'started'} (log: {run_dir / 'train.log'})")
+        pid, status, rusage = os.wait4(-1, 0)
+        if pid not in running:
+            continue
+        run, _, began = running.pop(pid)
+        run_dir = out / "runs" / run.name
+        rc = os.waitstatus_to_exitcode(status)
+        _add_resources(run_dir, rusage, time.perf_counter() - began)
+        done += 1
+        if rc != 0 or not (run_dir / "summary.json").is_file():
+            failed.append(run.name)
+            _log(f"{run.name}: training FAILED (exit {rc}); see {run_dir / 'train.log'}")
+            continue
+        doc = _evaluated(run, run_dir, failed)
+        if doc is None:
+            continue
+        eta = (time.perf_counter() - start) / done * (len(todo) - done)
+        summary = json.loads((run_dir / "summary.json").read_text())
+        _log(
+            f"[{done}/{len(todo)}] {run.name}: {summary['samples']:,} states in {summary['wall_time_s']:.0f} s, "
+            f"test Re {100 * doc['metrics']['Re']:.1f} %; ETA {eta / 60:.0f} min"
+        )
+    return failed
+
+
+# ---------------------------------------------------------------- report
+
+
+def iqm_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
+    """Interquartile mean over seeds (``scipy.stats.trim_mean(x, 0.25)``; with fewer than 4 seeds
+    nothing is trimmed and it is the mean) and a percentile bootstrap interval of it."""
+    values = np.asarray(values, dtype=float)
+    iqm = float(stats.trim_mean(values, 0.25))
+    if len(values) < 2 or np.ptp(values) == 0:
+        return iqm, iqm, iqm
+    boot = stats.bootstrap(
+        (values,),
+        lambda x, axis: stats.trim_mean(x, 0.25, axis=axis),
+        confidence_level=confidence,
+        n_resamples=10_000,
+        method="percentile",
+        rng=np.random.default_rng(0),
+    )
+    return iqm, float(boot.confidence_interval.low), float(boot.confidence_interval.high)
+
+
+def _curve(run_dir: Path) -> list[dict[str, float]]:
+    with open(run_dir / "curve.csv") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+@dataclass
+class RunRecord:
+    """One finished run, as the report needs it."""
+
+    run: Run
+    result: dict[str, Any]
+    summary: dict[str, Any]
+    resources: dict[str, Any]
+    curve: list[dict[str, float]]
+
+    @classmethod
+    def load(cls, run: Run, run_dir: Path) -> RunRecord:
+        return cls(
+            run,
+            read_result(run_dir / "result.json"),
+            json.loads((run_dir / "summary.json").read_text()),
+            json.loads((run_dir / "resources.json").read_text()),
+            _curve(run_dir),
+        )
+
+
+def _fmt(x: float | None, spec: str = ".1f", unit: str = "") -> str:
+    return "—" if x is None or not np.isfinite(x) else f"{x:{spec}}{unit}"
+
+
+def _median_or_none(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return float(np.median(known)) if len(known) == len(values) and known else None
+
+
+def _row(algorithm: str, records: list[RunRecord]) -> str:
+    m = [r.result["metrics"] for r in records]
+    re = np.array([x["Re"] for x in m]) * 100
+    iqm, lo, hi = iqm_interval(re)
+    per_run = ", ".join(f"{100 * x['Re']:.1f} [{100 * x['Re_ci95'][0]:.0f}, {100 * x['Re_ci95'][1]:.0f}]" for x in m)
+    # The final point decides "of final Re"; recomputed from the curve so every run is judged alike.
+    to90 = [time_to_fraction(r.curve, 0.90)["samples"] for r in records]
+    to95 = [time_to_fraction(r.curve, 0.95)["samples"] for r in records]
+    kb = records[0].summary["network_params"] * 4 / 1024
+    cells = [
+        f"**{algorithm}**",
+        str(len(records)),
+        per_run,
+        f"**{iqm:.1f}** [{lo:.1f}, {hi:.1f}]",
+        _fmt(float(np.mean([x["R_r"]["mean"] for x in m])) * 100, unit=" %"),
+        _fmt(float(np.mean([x["R_r"]["worst"] for x in m])) * 100, unit=" %"),
+        _fmt(float(np.mean([x["t_a"] for x in m])), ".4f"),
+        _fmt(_median_or_none(to90), ",.0f"),
+        _fmt(_median_or_none(to95), ",.0f"),
+        _fmt(float(np.mean([r.summary["wall_time_s"] for r in records])), ".0f", " s"),
+        _fmt(float(np.mean([r.resources["cpu_time_s"] for r in records])), ".0f", " s"),
+        _fmt(float(max(r.resources["peak_rss_mib"] for r in records)), ".0f", " MiB"),
+        f"{kb:,.0f} KB",
+    ]
+    return "| " + " | ".join(cells) + " |"
+
+
+def _paper_row(algorithm: str, task: str) -> str | None:
+    paper = PAPER[task].get(algorithm)
+    if paper is None:
+        return None
+    re, rr, ta = paper
+    seconds, kb = PAPER_TABLE5[algorithm]
+    cells = [f"paper: {algorithm}", "", "", _fmt(re, unit=" %"), _fmt(rr, ".2f", " %"), "", _fmt(ta, ".4f")]
+    cells += ["", "", f"{seconds:,} s (6 cores + GPU)", "", "", f"{kb:,} KB"]
+    return "| " + " | ".join(cells) + " |"
+
+
+def plot_curves(task: str, groups: dict[str, list[RunRecord]], ceiling: float | None, path: Path, title: str) -> None:
+    """Validation Re against training states: the mean over seeds, a band from the lowest to the highest seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for algorithm, records in groups.items():
+        n = min(len(r.curve) for r in records)
+        samples = np.array([r.curve[i]["samples"] for i in range(n) for r in records[:1]])
+        re = 100 * np.array([[r.curve[i]["val_re"] for i in range(n)] for r in records])
+        (line,) = ax.plot(samples, re.mean(axis=0), label=f"{algorithm} ({len(records)} seeds)")
+        ax.fill_between(samples, re.min(axis=0), re.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
+    if ceiling is not None:
+        ax.axhline(100 * ceiling, color="k", ls="--", lw=1, label=f"model-based ceiling ({100 * ceiling:.1f} %)")
+    ax.set_xlabel("training states")
+    ax.set_ylabel("validation Re [%]")
+    ax.set_ylim(0, 100)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_dir: Path) -> str:
+    """The markdown of the comparison (and its plots in ``media_dir``) for every finished run."""
+    finished = [r for r in runs if _finished(out / "runs" / r.name)]
+    missing = [r.name for r in runs if r not in finished]
+    records = [RunRecord.load(r, out / "runs" / r.name) for r in finished]
+    media_dir.mkdir(parents=True, exist_ok=True)
+    lines = [BEGIN, f"## Reproduction: `football-bench reproduce --budget {budget.name}`", ""]
+    if budget.name == "smoke":
+        lines += [
+            "> **SMOKE BUDGET: these figures are not results.** Every run got "
+            f"{budget.total_samples:,} training states; the smoke run only shows that the machinery works.",
+            "",
+        ]
+    lines += [
+        f"Budget per run: {budget.total_samples:,} training states or {budget.time_budget_s:.0f} s of training, "
+        f"whichever comes first; validation every {budget.eval_every_samples:,} states on "
+        f"{budget.n_validation_states:,} states of the validation seed; training seeds {list(budget.seeds)}. "
+        f"Each trained policy is evaluated by the harness on the public seed. {len(finished)} of {len(runs)} runs "
+        "finished" + (f"; not yet: {', '.join(missing)}." if missing else "."),
+        "",
+        "Columns: `Re` of each run with its Wilson 95 % interval; the interquartile mean (IQM) over seeds with a "
+        "percentile bootstrap 95 % interval over seeds (with 3 seeds the IQM trims nothing and is the mean); `R_r` "
+        "mean and worst state, `t_a` [s/m]: means over seeds; states to 90 / 95 % of the final validation Re: "
+        "median over seeds; wall and CPU time of training: mean over seeds; peak memory (RSS) of the training "
+        "process: the largest; network weights: every network the learner keeps (actor, critics, target copies), "
+        "float32.",
+        "",
+    ]
+    header = (
+        "| algorithm | seeds | Re per run [Wilson 95 %] | Re IQM [bootstrap 95 %] | R_r mean | R_r worst | t_a "
+        "| states to 90 % | states to 95 % | wall time | CPU time | peak memory | network weights |"
+    )
+    for task in TASKS:
+        by_algorithm: dict[str, list[RunRecord]] = {}
+        for rec in records:
+            if rec.run.task == task:
+                by_algorithm.setdefault(rec.run.algorithm, []).append(rec)
+        if not by_algorithm:
+            continue
+        task_id = get_task(task).id
+        ceiling_file = Path(str(CEILING_RESULTS).format(task=task))
+        ceiling = read_result(ceiling_file)["metrics"]["Re"] if ceiling_file.is_file() else None
+        lines += [f"### {task_id}", "", header, "|" + "---|" * 13]
+        for algorithm in ALGORITHMS:
+            if algorithm in by_algorithm:
+                lines.append(_row(algorithm, by_algorithm[algorithm]))
+        for algorithm in ("irrl", "ddpg", "ppo"):
+            paper = _paper_row(algorithm, task)
+            if paper:
+                lines.append(paper)
+        if ceiling is not None:
+            lines.append(f"| model-based ceiling (`agents/planner.py`) | | | {100 * ceiling:.1f} % | | | | | | | | | |")
+        plot = media_dir / f"reproduce_{budget.name}_{task}.png"
+        title = f"{task_id}: validation Re over training seeds ({budget.name} budget)"
+        plot_curves(task, {a: by_algorithm[a] for a in ALGORITHMS if a in by_algorithm}, ceiling, plot, title)
+        rel = os.path.relpath(plot, report_path.parent)
+        lines += ["", f"![{task_id} learning curves]({rel})", ""]
+    lines += [
+        "Regenerate: `football-bench reproduce --budget " + budget.name + "` (finished runs are kept in "
+        f"`{os.path.relpath(out, REPO)}/runs/`, so it only trains what is missing).",
+        END,
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(text: str, path: Path) -> None:
+    """Replace the reproduction block of ``path`` (between its markers), or write the file."""
+    if path.is_file() and BEGIN in (old := path.read_text()) and END in old:
+        text = old[: old.index(BEGIN)] + text.rstrip("\n") + old[old.index(END) + len(END) :]
+    elif path.is_file():
+        text = path.read_text().rstrip("\n") + "\n\n" + text
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def reproduce(
+    budget: str,
+    out: Path | None = None,
+    report_path: Path | None = None,
+    jobs: int = 1,
+    algorithms: tuple[str, ...] | None = None,
+    tasks: tuple[str, ...] = TASKS,
+    seeds: tuple[int, ...] | None = None,
+    report_only: bool = False,
+) -> tuple[Path, list[str]]:
+    """Run (or continue) a reproduction and write its report; returns the report's path and the failed runs."""
+    if budget not in BUDGETS:
+        raise ValueError(f"unknown budget {budget!r}; choose one of {', '.join(BUDGETS)}.")
+    b = BUDGETS[budget] if seeds is None else replace(BUDGETS[budget], seeds=seeds)
+    out = out or (REPO / "results" / "reproduce-full" if budget == "full" else REPO / "runs" / "reproduce-smoke")
+    report_path = report_path or (REPO / "docs" / "results.md" if budget == "full" else out / "results.md")
+    media_dir = REPO / "docs" / "media" if report_path == REPO / "docs" / "results.md" else report_path.parent
+    runs = plan(b, algorithms or ALGORITHMS, tasks)
+    failed: list[str] = []
+    if not report_only:
+        out.mkdir(parents=True, exist_ok=True)
+        with open(out / ".lock", "w") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise ValueError(
+                    f"another `reproduce` is training into {out}; wait for it, or pass --report-only "
+                    "to write the report from the runs finished so far."
+                ) from None
+            failed = execute(runs, b, out, jobs)
+    write_report(report(runs, b, out, report_path, media_dir), report_path)
+    _log(f"report written to {report_path}")
+    return report_path, failed
+
+
+__all__ = ["ALGORITHMS", "BUDGETS", "TASKS", "Budget", "Run", "iqm_interval", "reproduce"]
