@@ -1,15 +1,11 @@
-"""Reference agent: IRRL trained on Chip-v0 (`football-bench train irrl --task chip`).
+"""Reference agent: IRRL (the paper's algorithm) trained on Chip-v0 (`football-bench train irrl --task chip`).
 
-The weights are `weights/irrl_chip.pt`, the greedy actor of the run documented in docs/results.md.
+It acts with `weights/irrl_chip.pt`, the greedy actor of the run documented in docs/results.md
+(seed 0, also `results/reproduce-full/runs/irrl-chip-seed0`).
 """
-
-from __future__ import annotations
 
 from pathlib import Path
 
-from football_bench.algorithms.policy import ActorAgent
+from football_bench.algorithms.policy import weights_agent
 
-
-class Agent(ActorAgent):
-    name = "irrl"
-    weights = Path(__file__).with_name("weights") / "irrl_chip.pt"
+Agent = weights_agent(Path(__file__).with_name("weights") / "irrl_chip.pt", name="irrl")

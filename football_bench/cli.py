@@ -92,6 +92,7 @@ def _train(args: argparse.Namespace) -> int:
         "time_budget_s": args.time_budget,
         "eval_every_samples": args.eval_every,
         "n_validation_states": args.validation_states,
+        "hidden": args.hidden,
     }
     if args.algorithm == "irrl":
         from football_bench.algorithms.irrl import IRRLConfig
@@ -262,6 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--time-budget", type=float, help="wall-clock budget in seconds (default: the config's)")
     tr.add_argument("--eval-every", type=int, help="validation interval in training states (default: the config's)")
     tr.add_argument("--validation-states", type=int, help="validation states per point (default: the config's)")
+    tr.add_argument("--hidden", type=int, nargs="+", help="hidden layer widths of every network (default 512 384)")
     tr.add_argument("--k", type=int, help="flights averaged per (state, action); 1 is the no-averaging ablation")
     tr.add_argument("--target-networks", action="store_true", help="ablation: train with target networks")
     tr.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")

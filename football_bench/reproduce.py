@@ -53,15 +53,17 @@ class Budget:
     time_budget_s: float
     eval_every_samples: int
     n_validation_states: int
+    hidden: tuple[int, ...] | None = None
+    """Hidden widths of every network; None: each config's (512-384)."""
     seeds: tuple[int, ...] = (0, 1, 2)
 
 
 BUDGETS = {
-    "smoke": Budget("smoke", 3_072, 60.0, 1_024, 200),
+    "smoke": Budget("smoke", 3_072, 60.0, 1_024, 200, hidden=(64, 64)),
     "full": Budget("full", 300_000, 900.0, 10_000, 1_000),
 }
-"""smoke: a few minutes for all 36 runs, to show the machinery works (its figures are not
-results). full: the paper's budget of 300k training states per run (Table 5), with the
+"""smoke: a few minutes for all 36 runs with small networks, to show the machinery works (its
+figures are not results). full: the paper's budget of 300k training states per run (Table 5), with the
 15-minute training budget of the IRRL issue."""
 
 
@@ -81,6 +83,8 @@ class Run:
         cmd += ["--seed", str(self.seed), "--out", str(run_dir), "--quiet"]
         cmd += ["--total-samples", str(budget.total_samples), "--time-budget", str(budget.time_budget_s)]
         cmd += ["--eval-every", str(budget.eval_every_samples), "--validation-states", str(budget.n_validation_states)]
+        if budget.hidden:
+            cmd += ["--hidden", *map(str, budget.hidden)]
         if variant == "k1":
             cmd += ["--k", "1"]
         return cmd + (["--resume"] if resume else [])
@@ -242,34 +246,37 @@ def _fmt(x: float | None, spec: str = ".1f", unit: str = "") -> str:
     return "—" if x is None or not np.isfinite(x) else f"{x:{spec}}{unit}"
 
 
-def _median_or_none(values: list[float | None]) -> float | None:
+def _known(values: list[float | None], how: Any = np.mean) -> tuple[float | None, str]:
+    """``how`` over the values that were measured, and a mark when some were not."""
     known = [v for v in values if v is not None]
-    return float(np.median(known)) if len(known) == len(values) and known else None
+    if not known:
+        return None, ""
+    return float(how(known)), "" if len(known) == len(values) else f" ({len(known)} of {len(values)} runs)"
 
 
 def _row(algorithm: str, records: list[RunRecord]) -> str:
     m = [r.result["metrics"] for r in records]
-    re = np.array([x["Re"] for x in m]) * 100
-    iqm, lo, hi = iqm_interval(re)
-    per_run = ", ".join(f"{100 * x['Re']:.1f} [{100 * x['Re_ci95'][0]:.0f}, {100 * x['Re_ci95'][1]:.0f}]" for x in m)
-    # The final point decides "of final Re"; recomputed from the curve so every run is judged alike.
-    to90 = [time_to_fraction(r.curve, 0.90)["samples"] for r in records]
-    to95 = [time_to_fraction(r.curve, 0.95)["samples"] for r in records]
-    kb = records[0].summary["network_params"] * 4 / 1024
+    iqm, lo, hi = iqm_interval(np.array([x["Re"] for x in m]) * 100)
+    per_run = ", ".join(f"{100 * x['Re']:.1f} [{100 * x['Re_ci95'][0]:.1f}, {100 * x['Re_ci95'][1]:.1f}]" for x in m)
+    to90, _ = _known([time_to_fraction(r.curve, 0.90)["samples"] for r in records], np.median)
+    to95, _ = _known([time_to_fraction(r.curve, 0.95)["samples"] for r in records], np.median)
+    cpu, cpu_mark = _known([r.resources["cpu_time_s"] for r in records])
+    rss, rss_mark = _known([r.resources["peak_rss_mib"] for r in records], max)
     cells = [
         f"**{algorithm}**",
         str(len(records)),
+        f"{np.mean([r.summary['samples'] for r in records]):,.0f}",
         per_run,
         f"**{iqm:.1f}** [{lo:.1f}, {hi:.1f}]",
-        _fmt(float(np.mean([x["R_r"]["mean"] for x in m])) * 100, unit=" %"),
-        _fmt(float(np.mean([x["R_r"]["worst"] for x in m])) * 100, unit=" %"),
+        _fmt(100 * float(np.mean([x["R_r"]["mean"] for x in m])), unit=" %"),
+        _fmt(100 * float(np.mean([x["R_r"]["worst"] for x in m])), unit=" %"),
         _fmt(float(np.mean([x["t_a"] for x in m])), ".4f"),
-        _fmt(_median_or_none(to90), ",.0f"),
-        _fmt(_median_or_none(to95), ",.0f"),
+        _fmt(to90, ",.0f"),
+        _fmt(to95, ",.0f"),
         _fmt(float(np.mean([r.summary["wall_time_s"] for r in records])), ".0f", " s"),
-        _fmt(float(np.mean([r.resources["cpu_time_s"] for r in records])), ".0f", " s"),
-        _fmt(float(max(r.resources["peak_rss_mib"] for r in records)), ".0f", " MiB"),
-        f"{kb:,.0f} KB",
+        _fmt(cpu, ".0f", " s") + cpu_mark,
+        _fmt(rss, ".0f", " MiB") + rss_mark,
+        f"{records[0].summary['network_params'] * 4 / 1024:,.0f} KB",
     ]
     return "| " + " | ".join(cells) + " |"
 
@@ -280,7 +287,7 @@ def _paper_row(algorithm: str, task: str) -> str | None:
         return None
     re, rr, ta = paper
     seconds, kb = PAPER_TABLE5[algorithm]
-    cells = [f"paper: {algorithm}", "", "", _fmt(re, unit=" %"), _fmt(rr, ".2f", " %"), "", _fmt(ta, ".4f")]
+    cells = [f"paper: {algorithm}", "", "300,000", "", _fmt(re, unit=" %"), _fmt(rr, ".2f", " %"), "", _fmt(ta, ".4f")]
     cells += ["", "", f"{seconds:,} s (6 cores + GPU)", "", "", f"{kb:,} KB"]
     return "| " + " | ".join(cells) + " |"
 
@@ -305,7 +312,7 @@ def plot_curves(task: str, groups: dict[str, list[RunRecord]], ceiling: float | 
     ax.set_ylabel("validation Re [%]")
     ax.set_ylim(0, 100)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="best")
     ax.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -334,15 +341,16 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
         "",
         "Columns: `Re` of each run with its Wilson 95 % interval; the interquartile mean (IQM) over seeds with a "
         "percentile bootstrap 95 % interval over seeds (with 3 seeds the IQM trims nothing and is the mean); `R_r` "
-        "mean and worst state, `t_a` [s/m]: means over seeds; states to 90 / 95 % of the final validation Re: "
+        "mean and worst state, `t_a` [s/m], states trained: means over seeds; states to 90 / 95 % of the final "
+        "validation Re: "
         "median over seeds; wall and CPU time of training: mean over seeds; peak memory (RSS) of the training "
         "process: the largest; network weights: every network the learner keeps (actor, critics, target copies), "
         "float32.",
         "",
     ]
     header = (
-        "| algorithm | seeds | Re per run [Wilson 95 %] | Re IQM [bootstrap 95 %] | R_r mean | R_r worst | t_a "
-        "| states to 90 % | states to 95 % | wall time | CPU time | peak memory | network weights |"
+        "| algorithm | seeds | states trained | Re per run [Wilson 95 %] | Re IQM [bootstrap 95 %] | R_r mean "
+        "| R_r worst | t_a | states to 90 % | states to 95 % | wall time | CPU time | peak memory | network weights |"
     )
     for task in TASKS:
         by_algorithm: dict[str, list[RunRecord]] = {}
@@ -354,7 +362,7 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
         task_id = get_task(task).id
         ceiling_file = Path(str(CEILING_RESULTS).format(task=task))
         ceiling = read_result(ceiling_file)["metrics"]["Re"] if ceiling_file.is_file() else None
-        lines += [f"### {task_id}", "", header, "|" + "---|" * 13]
+        lines += [f"### {task_id}", "", header, "|" + "---|" * 14]
         for algorithm in ALGORITHMS:
             if algorithm in by_algorithm:
                 lines.append(_row(algorithm, by_algorithm[algorithm]))
@@ -363,15 +371,16 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
             if paper:
                 lines.append(paper)
         if ceiling is not None:
-            lines.append(f"| model-based ceiling (`agents/planner.py`) | | | {100 * ceiling:.1f} % | | | | | | | | | |")
+            lines.append(f"| model-based ceiling (`agents/planner.py`) | | | | {100 * ceiling:.1f} % |" + " |" * 9)
         plot = media_dir / f"reproduce_{budget.name}_{task}.png"
         title = f"{task_id}: validation Re over training seeds ({budget.name} budget)"
         plot_curves(task, {a: by_algorithm[a] for a in ALGORITHMS if a in by_algorithm}, ceiling, plot, title)
         rel = os.path.relpath(plot, report_path.parent)
         lines += ["", f"![{task_id} learning curves]({rel})", ""]
+    kept = out.relative_to(REPO) if out.is_relative_to(REPO) else out
     lines += [
-        "Regenerate: `football-bench reproduce --budget " + budget.name + "` (finished runs are kept in "
-        f"`{os.path.relpath(out, REPO)}/runs/`, so it only trains what is missing).",
+        f"Regenerate: `football-bench reproduce --budget {budget.name}` (finished runs are kept in `{kept}/runs/`, "
+        "so it trains only what is missing; `--report-only` rewrites this section from them).",
         END,
     ]
     return "\n".join(lines) + "\n"

@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,7 +35,7 @@ from stable_baselines3.sac.policies import SACPolicy
 from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 
-from football_bench.algorithms.irrl import CONFIG_DIR
+from football_bench.algorithms.config import CONFIG_DIR, from_toml
 from football_bench.algorithms.networks import ObsScaler
 from football_bench.algorithms.problem import TaskProblem
 from football_bench.algorithms.train import (
@@ -151,11 +150,7 @@ class BaselineConfig:
 
     @classmethod
     def from_toml(cls, path: str | Path, **overrides: Any) -> BaselineConfig:
-        values = tomllib.loads(Path(path).read_text())
-        unknown = set(values) - {f.name for f in dataclasses.fields(cls)}
-        if unknown:
-            raise ValueError(f"{path}: unknown baseline settings {sorted(unknown)}.")
-        return cls(**{**values, **{k: v for k, v in overrides.items() if v is not None}})
+        return from_toml(cls, path, "baseline", **overrides)
 
     @classmethod
     def for_algorithm(cls, algorithm: str, **overrides: Any) -> BaselineConfig:

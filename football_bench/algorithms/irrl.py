@@ -11,8 +11,6 @@ bootstrapping, hence no need for target networks.
 from __future__ import annotations
 
 import copy
-import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,10 +18,9 @@ from typing import Any
 import numpy as np
 import torch
 
+from football_bench.algorithms.config import CONFIG_DIR, from_toml
 from football_bench.algorithms.networks import Actor, Critic
 from football_bench.algorithms.problem import OneStepProblem
-
-CONFIG_DIR = Path(__file__).with_name("configs")
 
 
 @dataclass
@@ -78,11 +75,7 @@ class IRRLConfig:
 
     @classmethod
     def from_toml(cls, path: str | Path, **overrides: Any) -> IRRLConfig:
-        values = tomllib.loads(Path(path).read_text())
-        unknown = set(values) - {f.name for f in dataclasses.fields(cls)}
-        if unknown:
-            raise ValueError(f"{path}: unknown IRRL settings {sorted(unknown)}.")
-        return cls(**{**values, **{k: v for k, v in overrides.items() if v is not None}})
+        return from_toml(cls, path, "IRRL", **overrides)
 
     @classmethod
     def for_task(cls, task: str, setting: str = "fast", **overrides: Any) -> IRRLConfig:

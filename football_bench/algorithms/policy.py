@@ -46,7 +46,11 @@ class ActorAgent:
         return self._act(obs)
 
 
+def weights_agent(weights: str | Path, name: str) -> type[ActorAgent]:
+    """An ``Agent`` class acting with the ``policy.pt``-style file ``weights``."""
+    return type("Agent", (ActorAgent,), {"weights": Path(weights), "name": name})
+
+
 def policy_agent(weights: Path, spec, name: str) -> ActorAgent:
     """An agent for a run's ``policy.pt`` without writing an agent file (``evaluate runs/x/policy.pt``)."""
-    cls = type("RunAgent", (ActorAgent,), {"weights": Path(weights), "name": name})
-    return cls(spec)
+    return weights_agent(weights, name)(spec)

@@ -1,0 +1,67 @@
+"""``football-bench reproduce``: statistics over seeds, the smoke budget end to end, resuming, the report."""
+
+from __future__ import annotations
+
+import fcntl
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from football_bench.cli import main
+from football_bench.reproduce import ALGORITHMS, BEGIN, END, iqm_interval, write_report
+
+
+def test_iqm_and_bootstrap_over_seeds():
+    iqm, lo, hi = iqm_interval(np.array([10.0, 20.0, 30.0, 40.0]))
+    assert iqm == 25.0  # the middle half: (20 + 30) / 2
+    assert 10.0 <= lo < iqm < hi <= 40.0
+    assert iqm_interval(np.array([1.0, 2.0, 6.0]))[0] == 3.0  # 3 seeds: nothing trimmed, the mean
+    assert iqm_interval(np.array([5.0, 5.0, 5.0])) == (5.0, 5.0, 5.0)
+    assert iqm_interval(np.array([7.0])) == (7.0, 7.0, 7.0)
+
+
+def test_report_replaces_only_its_block(tmp_path):
+    doc = tmp_path / "results.md"
+    doc.write_text(f"# Results\n\nhand-written\n\n{BEGIN}\nold\n{END}\n\n## Discussion\nkept\n")
+    write_report(f"{BEGIN}\nnew\n{END}\n", doc)
+    assert doc.read_text() == f"# Results\n\nhand-written\n\n{BEGIN}\nnew\n{END}\n\n## Discussion\nkept\n"
+
+
+def test_smoke_reproduction_end_to_end(tmp_path, capsys):
+    """The CI run of ``reproduce --budget smoke``: 6 algorithms x 2 tasks x 3 seeds, tables and plots."""
+    out = tmp_path / "smoke"
+    assert main(["reproduce", "--budget", "smoke", "--jobs", "2", "--out", str(out)]) == 0
+    report = (out / "results.md").read_text()
+    assert "SMOKE BUDGET: these figures are not results" in report
+    assert "36 of 36 runs finished." in report
+    for task in ("Pass-v0", "Chip-v0"):
+        section = report.split(f"### {task}")[1].split("###")[0]
+        for algorithm in ALGORITHMS:
+            assert f"| **{algorithm}** | 3 |" in section, (task, algorithm)
+        assert "paper: irrl" in section and "model-based ceiling" in section
+        image = iio.imread(out / f"reproduce_smoke_{task.split('-')[0].lower()}.png")
+        assert image.shape[0] > 300 and image.std() > 0
+    for run in out.glob("runs/*"):
+        resources = (run / "resources.json").read_text()
+        assert '"cpu_time_s"' in resources and (run / "result.json").is_file()
+    # again: everything is kept, nothing is trained twice, the report is the same
+    stamp = (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns
+    capsys.readouterr()
+    assert main(["reproduce", "--budget", "smoke", "--out", str(out)]) == 0
+    assert "36 of 36 runs already trained; 0 to go" in capsys.readouterr().out
+    assert (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns == stamp
+    assert (out / "results.md").read_text() == report
+    # a second reproduction into the same folder is refused while one trains there
+    with open(out / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        assert main(["reproduce", "--budget", "smoke", "--out", str(out)]) == 1
+        assert "another `reproduce` is training" in capsys.readouterr().err
+        assert main(["reproduce", "--budget", "smoke", "--out", str(out), "--report-only"]) == 0
+
+
+def test_reproduce_bad_arguments(capsys):
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--budget", "huge"])
+    assert main(["reproduce", "--budget", "smoke", "--jobs", "0"]) == 2
+    assert "--jobs must be at least 1" in capsys.readouterr().err
