@@ -27,10 +27,10 @@ import numpy as np
 from scipy import stats
 
 from football_bench.algorithms.train import time_to_fraction
+from football_bench.constants import REPO_ROOT as REPO
 from football_bench.evaluation import PUBLIC, evaluate, load_agent, read_result, task_spec, write_result
 from football_bench.tasks import get_task
 
-REPO = Path(__file__).resolve().parent.parent
 ALGORITHMS = ("irrl", "irrl-k1", "ddpg", "td3", "sac", "ppo")
 TASKS = ("pass", "chip")
 CEILING_RESULTS = REPO / "results" / "planner.{task}.json"
