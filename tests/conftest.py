@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 
 from football_bench.physics import FastEngine, MujocoEngine
 
@@ -21,6 +22,15 @@ def mujoco_engine() -> MujocoEngine:
 @pytest.fixture(scope="session", params=["fast", "mujoco"])
 def engine(request: pytest.FixtureRequest, fast_engine: FastEngine, mujoco_engine: MujocoEngine):
     return fast_engine if request.param == "fast" else mujoco_engine
+
+
+@pytest.fixture
+def one_torch_thread():
+    """Small networks train fastest on one thread (and two threads thrash on a busy 2-core machine)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
 
 
 def action_space_kicks(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:

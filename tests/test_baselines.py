@@ -24,13 +24,7 @@ from football_bench.envs.sb3_vec_env import KickSb3VecEnv
 from football_bench.evaluation import load_agent, read_result, task_spec
 from football_bench.tasks import get_task
 
-
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def tiny(algorithm: str, **kw) -> BaselineConfig:

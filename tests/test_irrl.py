@@ -7,7 +7,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-import torch
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
 from football_bench.algorithms.train import train_irrl
@@ -33,13 +32,7 @@ class NoisyTarget:
         return rewards, np.repeat(dist < 0.1, repeats, axis=1)
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """The small networks here run fastest on one thread (and two threads thrash on a busy 2-core machine)."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def small_config(**kw) -> IRRLConfig:

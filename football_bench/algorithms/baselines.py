@@ -18,7 +18,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -35,7 +35,7 @@ from stable_baselines3.sac.policies import SACPolicy
 from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 
-from football_bench.algorithms.config import CONFIG_DIR, from_toml
+from football_bench.algorithms.config import CONFIG_DIR, RunConfig
 from football_bench.algorithms.networks import ObsScaler
 from football_bench.algorithms.problem import TaskProblem
 from football_bench.algorithms.train import (
@@ -107,37 +107,24 @@ CRITIC_PREFIXES = ("critic", "actor_target", "value_net", "mlp_extractor.value_n
 
 
 @dataclass
-class BaselineConfig:
-    """A baseline run's settings. ``configs/<algorithm>.toml`` holds each algorithm's defaults.
+class BaselineConfig(RunConfig):
+    """A baseline run's settings (and ``RunConfig``'s). ``configs/<algorithm>.toml`` holds each algorithm's.
 
     The ``sb3`` table is passed as it is to the SB3 constructor (``stable_baselines3.DDPG`` etc.;
-    see their documentation for each key); the other fields are this project's.
+    see their documentation for each key); the other fields are this project's. SB3's learners
+    fly each training state once (K = 1).
     """
+
+    KIND: ClassVar[str] = "baseline"
 
     algorithm: str = "ddpg"
     """One of ``ddpg``, ``ppo``, ``td3``, ``sac``."""
-    task: str = "pass"
-    """Task short name (``pass`` or ``chip``)."""
-    seed: int = 0
-    """Seeds SB3 (torch, numpy, the action space) and the vector env's states and flights."""
-    total_samples: int = 300_000
-    """Training states (one flight each: SB3's learners see single rewards, K = 1)."""
-    time_budget_s: float = 900.0
-    """Wall-clock budget of training; stops at the first step past it."""
     n_envs: int = 64
     """Kicks flown per vector-env step (one engine call)."""
-    hidden: list[int] = field(default_factory=lambda: [512, 384])
-    """Hidden layer widths of every network (actor, critics, value net), ReLU, as IRRL's."""
     action_noise_std: float = 0.1
     """DDPG and TD3: std of the Gaussian exploration noise on the normalized action."""
     critic_lr_factor: float = 1.0
     """PPO: the value network's learning rate over the policy's (Table 4: 1e-5 / 5e-6 = 2)."""
-    eval_every_samples: int = 10_000
-    """Validation interval, in training states."""
-    n_validation_states: int = 1_000
-    validation_seed: int = 77
-    """Validation states and flights: their own seed, never the test seed (as IRRL's)."""
-    engine: str = "fast"
     sb3: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of the SB3 class, e.g. ``learning_rate``, ``gamma``, ``batch_size``."""
 
@@ -147,10 +134,6 @@ class BaselineConfig:
         reserved = {"policy", "env", "seed", "device", "policy_kwargs", "action_noise", "verbose"} & set(self.sb3)
         if reserved:
             raise ValueError(f"[sb3] may not set {sorted(reserved)}: this project sets them (see BaselineConfig).")
-
-    @classmethod
-    def from_toml(cls, path: str | Path, **overrides: Any) -> BaselineConfig:
-        return from_toml(cls, path, "baseline", **overrides)
 
     @classmethod
     def for_algorithm(cls, algorithm: str, **overrides: Any) -> BaselineConfig:

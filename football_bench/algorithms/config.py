@@ -4,23 +4,47 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ClassVar, Self
 
-T = TypeVar("T")
 CONFIG_DIR = Path(__file__).with_name("configs")
 
 
-def from_toml(cls: type[T], path: str | Path, what: str, **overrides: Any) -> T:
-    """``cls`` from the TOML file ``path``; ``overrides`` that are not None replace its values."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{path}: no such {what} config file.")
-    try:
-        values = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML ({exc}).") from None
-    unknown = set(values) - {f.name for f in dataclasses.fields(cls)}
-    if unknown:
-        raise ValueError(f"{path}: unknown {what} settings {sorted(unknown)}.")
-    return cls(**{**values, **{k: v for k, v in overrides.items() if v is not None}})
+@dataclass
+class RunConfig:
+    """What every training run has: its task, seed, budgets, network widths and validation."""
+
+    KIND: ClassVar[str] = "training"
+
+    task: str = "pass"
+    """Task short name (``pass`` or ``chip``)."""
+    seed: int = 0
+    """Seeds the learner's networks, its state draws, exploration and flights."""
+    total_samples: int = 300_000
+    """Training states before stopping."""
+    time_budget_s: float = 900.0
+    """Wall-clock budget of training; whichever of the two budgets comes first stops the run."""
+    hidden: list[int] = field(default_factory=lambda: [512, 384])
+    """Hidden layer widths of every network (about 200k parameters each, Table 1)."""
+    eval_every_samples: int = 10_000
+    """Validation interval, in training states."""
+    n_validation_states: int = 1_000
+    validation_seed: int = 77
+    """Validation states and flights: their own seed, never the test seed."""
+    engine: str = "fast"
+
+    @classmethod
+    def from_toml(cls, path: str | Path, **overrides: Any) -> Self:
+        """The config of the TOML file ``path``; ``overrides`` that are not None replace its values."""
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"{path}: no such {cls.KIND} config file.")
+        try:
+            values = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{path}: not valid TOML ({exc}).") from None
+        unknown = set(values) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise ValueError(f"{path}: unknown {cls.KIND} settings {sorted(unknown)}.")
+        return cls(**{**values, **{k: v for k, v in overrides.items() if v is not None}})

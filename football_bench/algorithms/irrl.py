@@ -11,32 +11,25 @@ bootstrapping, hence no need for target networks.
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 
-from football_bench.algorithms.config import CONFIG_DIR, from_toml
+from football_bench.algorithms.config import CONFIG_DIR, RunConfig
 from football_bench.algorithms.networks import Actor, Critic
 from football_bench.algorithms.problem import OneStepProblem
 
 
 @dataclass
-class IRRLConfig:
-    """IRRL's hyperparameters. ``configs/irrl_<task>.toml`` holds each task's defaults."""
+class IRRLConfig(RunConfig):
+    """IRRL's hyperparameters (and ``RunConfig``'s). ``configs/irrl_<task>.toml`` holds each task's defaults."""
 
-    task: str = "pass"
-    """Task short name (``pass`` or ``chip``)."""
+    KIND: ClassVar[str] = "IRRL"
+
     setting: str = "fast"
     """A label: ``fast`` (many states per iteration) or ``paper`` (one state per step, Table 4)."""
-    seed: int = 0
-    """Seeds torch, the state draws, the exploration noise and the flights."""
-    total_samples: int = 300_000
-    """Training states (each flown ``repeats`` times) before stopping."""
-    time_budget_s: float = 900.0
-    """Wall-clock budget of training; stops after the iteration that crosses it."""
     repeats: int = 3
     """K: flights per (state, action), averaged into the critic's target. 1 is the no-averaging ablation."""
     states_per_iteration: int = 256
@@ -60,22 +53,10 @@ class IRRLConfig:
     warmup_samples: int = 2_048
     """States acted on uniformly at random before the actor takes over."""
     replay_size: int = 1_000_000
-    hidden: list[int] = field(default_factory=lambda: [512, 384])
-    """Hidden layer widths of actor and critic (about 200k parameters each, Table 1)."""
     target_networks: bool = False
     """Ablation: act with, and train the actor against, Polyak-averaged copies of actor and critic."""
     tau: float = 0.01
     """Polyak rate of the target networks (Table 4's DDPG tau)."""
-    eval_every_samples: int = 10_000
-    """Validation interval, in training states."""
-    n_validation_states: int = 1_000
-    validation_seed: int = 77
-    """Validation states and flights: their own seed, never the test seed."""
-    engine: str = "fast"
-
-    @classmethod
-    def from_toml(cls, path: str | Path, **overrides: Any) -> IRRLConfig:
-        return from_toml(cls, path, "IRRL", **overrides)
 
     @classmethod
     def for_task(cls, task: str, setting: str = "fast", **overrides: Any) -> IRRLConfig:
