@@ -293,7 +293,8 @@ def _paper_row(algorithm: str, task: str) -> str | None:
 
 
 def plot_curves(task: str, groups: dict[str, list[RunRecord]], ceiling: float | None, path: Path, title: str) -> None:
-    """Validation Re against training states: the mean over seeds, a band from the lowest to the highest seed."""
+    """Validation Re against training states: the mean over seeds (thick), each seed (thin), and a band
+    from the lowest to the highest seed."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -304,8 +305,11 @@ def plot_curves(task: str, groups: dict[str, list[RunRecord]], ceiling: float | 
         n = min(len(r.curve) for r in records)
         samples = np.array([r.curve[i]["samples"] for i in range(n) for r in records[:1]])
         re = 100 * np.array([[r.curve[i]["val_re"] for i in range(n)] for r in records])
-        (line,) = ax.plot(samples, re.mean(axis=0), label=f"{algorithm} ({len(records)} seeds)")
-        ax.fill_between(samples, re.min(axis=0), re.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
+        (line,) = ax.plot(samples, re.mean(axis=0), lw=2, label=f"{algorithm} (seeds: {len(records)})")
+        ax.fill_between(samples, re.min(axis=0), re.max(axis=0), color=line.get_color(), alpha=0.15, lw=0)
+        for r in records:
+            seed_re = [100 * p["val_re"] for p in r.curve]
+            ax.plot([p["samples"] for p in r.curve], seed_re, color=line.get_color(), lw=0.6)
     if ceiling is not None:
         ax.axhline(100 * ceiling, color="k", ls="--", lw=1, label=f"model-based ceiling ({100 * ceiling:.1f} %)")
     ax.set_xlabel("training states")
