@@ -106,6 +106,20 @@ def test_pass_reward_by_hand_ceiling():
     assert out.event[0] == TaskEvent.CEILING and not out.success[0]
 
 
+def test_pass_pays_four_ninths_for_not_kicking():
+    """The degenerate optimum SB3's PPO collapses onto (docs/results.md): a kick with no speed ends at
+    take-off (t_f = 0, delta = 1), so eq. 41 pays its full time term and nothing for accuracy."""
+    rng = np.random.default_rng(5)
+    states = PASS.sample_states(rng, 64)
+    no_kick = np.tile([0.0, 0.0, -1.0, 0.0, 0.0, 0.0], (64, 1))
+    out, _ = PASS.fly(states, no_kick, rng)
+    np.testing.assert_allclose(out.reward[:, 0], 4 / 9)
+    np.testing.assert_allclose(out.delta[:, 0], 1.0)
+    assert not out.success.any()
+    chip, _ = CHIP.fly(CHIP.sample_states(rng, 64), no_kick, rng)
+    assert (chip.reward < 0).all()  # on Chip-v0 a miss costs -2 delta
+
+
 # --- Chip-v0 rewards (eqs. 45-49) -----------------------------------------------------------
 
 CHIP_STATE = [0.0, -20.0, 0.0, 2.0, 0.0, -10.85, 1.2]
