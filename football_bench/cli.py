@@ -10,6 +10,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from football_bench.algorithms import REPRODUCED, TRAINABLE
+
 TASK_CHOICES = ("pass", "chip")
 
 
@@ -253,11 +255,11 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser(
         "train", help="train a learning agent (IRRL or an SB3 baseline) with validation, checkpoints and curves"
     )
-    tr.add_argument("algorithm", choices=["irrl", "ddpg", "ppo", "td3", "sac"])
+    tr.add_argument("algorithm", choices=TRAINABLE)
     tr.add_argument("--task", choices=TASK_CHOICES, required=True)
     tr.add_argument("--setting", choices=["fast", "paper"], default="fast", help="IRRL's config (default fast)")
     tr.add_argument("--config", type=Path, help="a TOML config instead of the default one")
-    tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>-<setting>-seed<seed>)")
+    tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>[-<setting>]-seed<seed>)")
     tr.add_argument("--seed", type=int)
     tr.add_argument("--total-samples", type=int, help="training states (default: the config's, 300k)")
     tr.add_argument("--time-budget", type=float, help="wall-clock budget in seconds (default: the config's)")
@@ -270,14 +272,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(run=_train)
 
-    from football_bench.reproduce import ALGORITHMS
-
     rp = sub.add_parser("reproduce", help="train IRRL, its K=1 ablation and the baselines over seeds; write the report")
     rp.add_argument("--budget", choices=["smoke", "full"], required=True, help="smoke: minutes (CI); full: 300k each")
     rp.add_argument("--out", type=Path, help="runs folder (default results/reproduce-full or runs/reproduce-smoke)")
     rp.add_argument("--report", type=Path, help="markdown report (default docs/results.md for full, OUT/results.md)")
     rp.add_argument("--jobs", type=int, default=1, help="training runs at once, the cores shared among them")
-    rp.add_argument("--algorithms", nargs="+", choices=ALGORITHMS, help="a subset (default all)")
+    rp.add_argument("--algorithms", nargs="+", choices=REPRODUCED, help="a subset (default all)")
     rp.add_argument("--task", choices=[*TASK_CHOICES, "all"], default="all")
     rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")
     rp.add_argument("--report-only", action="store_true", help="train nothing; report the runs finished so far")

@@ -26,12 +26,12 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from football_bench.algorithms.train import time_to_fraction
+from football_bench.algorithms import REPRODUCED
 from football_bench.constants import REPO_ROOT as REPO
 from football_bench.evaluation import PUBLIC, evaluate, load_agent, read_result, task_spec, write_result
 from football_bench.tasks import get_task
 
-ALGORITHMS = ("irrl", "irrl-k1", "ddpg", "td3", "sac", "ppo")
+ALGORITHMS = REPRODUCED
 TASKS = ("pass", "chip")
 CEILING_RESULTS = REPO / "results" / "planner.{task}.json"
 BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
@@ -95,8 +95,12 @@ def plan(budget: Budget, algorithms: tuple[str, ...], tasks: tuple[str, ...]) ->
     return [Run(a, t, s) for s in budget.seeds for t in tasks for a in algorithms]
 
 
+def _trained(run_dir: Path) -> bool:
+    return (run_dir / "summary.json").is_file() and (run_dir / "resources.json").is_file()
+
+
 def _finished(run_dir: Path) -> bool:
-    return all((run_dir / f).is_file() for f in ("summary.json", "resources.json", "result.json"))
+    return _trained(run_dir) and (run_dir / "result.json").is_file()
 
 
 def _add_resources(run_dir: Path, rusage: Any, wall_s: float) -> None:
@@ -115,33 +119,26 @@ def _add_resources(run_dir: Path, rusage: Any, wall_s: float) -> None:
     tmp.replace(path)
 
 
-def _evaluate_run(run: Run, run_dir: Path) -> dict[str, Any]:
-    task = get_task(run.task)
-    loaded = load_agent(run_dir / "policy.pt", task_spec(task))
-    result = evaluate(
-        loaded.agent,
-        task,
-        seed=PUBLIC,
-        agent_name=run.name,
-        agent_file=loaded.path,
-        agent_sha256=loaded.sha256,
-        progress=False,
-    )
-    write_result(result.doc, run_dir / "result.json")
-    return result.doc
-
-
 def _log(message: str) -> None:
     print(f"[reproduce {time.strftime('%H:%M:%S')}] {message}", flush=True)
 
 
-def _trained(run_dir: Path) -> bool:
-    return (run_dir / "summary.json").is_file() and (run_dir / "resources.json").is_file()
-
-
 def _evaluated(run: Run, run_dir: Path, failed: list[str]) -> dict[str, Any] | None:
+    """Score the run's ``policy.pt`` on the public seed into ``result.json``; a failure is logged and listed."""
     try:
-        return _evaluate_run(run, run_dir)
+        task = get_task(run.task)
+        loaded = load_agent(run_dir / "policy.pt", task_spec(task))
+        result = evaluate(
+            loaded.agent,
+            task,
+            seed=PUBLIC,
+            agent_name=run.name,
+            agent_file=loaded.path,
+            agent_sha256=loaded.sha256,
+            progress=False,
+        )
+        write_result(result.doc, run_dir / "result.json")
+        return result.doc
     except Exception as exc:
         failed.append(run.name)
         _log(f"{run.name}: evaluation FAILED: {exc}")
@@ -258,8 +255,8 @@ def _row(algorithm: str, records: list[RunRecord]) -> str:
     m = [r.result["metrics"] for r in records]
     iqm, lo, hi = iqm_interval(np.array([x["Re"] for x in m]) * 100)
     per_run = ", ".join(f"{100 * x['Re']:.1f} [{100 * x['Re_ci95'][0]:.1f}, {100 * x['Re_ci95'][1]:.1f}]" for x in m)
-    to90, _ = _known([time_to_fraction(r.curve, 0.90)["samples"] for r in records], np.median)
-    to95, _ = _known([time_to_fraction(r.curve, 0.95)["samples"] for r in records], np.median)
+    to90, _ = _known([r.summary["to_90pct_of_final"]["samples"] for r in records], np.median)
+    to95, _ = _known([r.summary["to_95pct_of_final"]["samples"] for r in records], np.median)
     cpu, cpu_mark = _known([r.resources["cpu_time_s"] for r in records])
     rss, rss_mark = _known([r.resources["peak_rss_mib"] for r in records], max)
     cells = [
@@ -292,7 +289,7 @@ def _paper_row(algorithm: str, task: str) -> str | None:
     return "| " + " | ".join(cells) + " |"
 
 
-def plot_curves(task: str, groups: dict[str, list[RunRecord]], ceiling: float | None, path: Path, title: str) -> None:
+def plot_curves(groups: dict[str, list[RunRecord]], ceiling: float | None, path: Path, title: str) -> None:
     """Validation Re against training states: the mean over seeds (thick), each seed (thin), and a band
     from the lowest to the highest seed."""
     import matplotlib
@@ -303,7 +300,7 @@ def plot_curves(task: str, groups: dict[str, list[RunRecord]], ceiling: float | 
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for algorithm, records in groups.items():
         n = min(len(r.curve) for r in records)
-        samples = np.array([r.curve[i]["samples"] for i in range(n) for r in records[:1]])
+        samples = np.array([p["samples"] for p in records[0].curve[:n]])
         re = 100 * np.array([[r.curve[i]["val_re"] for i in range(n)] for r in records])
         (line,) = ax.plot(samples, re.mean(axis=0), lw=2, label=f"{algorithm} (seeds: {len(records)})")
         ax.fill_between(samples, re.min(axis=0), re.max(axis=0), color=line.get_color(), alpha=0.15, lw=0)
@@ -378,7 +375,7 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
             lines.append(f"| model-based ceiling (`agents/planner.py`) | | | | {100 * ceiling:.1f} % |" + " |" * 9)
         plot = media_dir / f"reproduce_{budget.name}_{task}.png"
         title = f"{task_id}: validation Re over training seeds ({budget.name} budget)"
-        plot_curves(task, {a: by_algorithm[a] for a in ALGORITHMS if a in by_algorithm}, ceiling, plot, title)
+        plot_curves({a: by_algorithm[a] for a in ALGORITHMS if a in by_algorithm}, ceiling, plot, title)
         rel = os.path.relpath(plot, report_path.parent)
         lines += ["", f"![{task_id} learning curves]({rel})", ""]
     kept = out.relative_to(REPO) if out.is_relative_to(REPO) else out
@@ -392,10 +389,11 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
 
 def write_report(text: str, path: Path) -> None:
     """Replace the reproduction block of ``path`` (between its markers), or write the file."""
-    if path.is_file() and BEGIN in (old := path.read_text()) and END in old:
+    old = path.read_text() if path.is_file() else ""
+    if BEGIN in old and END in old:
         text = old[: old.index(BEGIN)] + text.rstrip("\n") + old[old.index(END) + len(END) :]
-    elif path.is_file():
-        text = path.read_text().rstrip("\n") + "\n\n" + text
+    elif old:
+        text = old.rstrip("\n") + "\n\n" + text
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(text)
     tmp.replace(path)

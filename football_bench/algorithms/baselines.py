@@ -35,6 +35,7 @@ from stable_baselines3.sac.policies import SACPolicy
 from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 
+from football_bench.algorithms import BASELINES
 from football_bench.algorithms.config import CONFIG_DIR, RunConfig
 from football_bench.algorithms.networks import ObsScaler
 from football_bench.algorithms.problem import TaskProblem
@@ -48,7 +49,7 @@ from football_bench.algorithms.train import (
 )
 from football_bench.envs.sb3_vec_env import KickSb3VecEnv
 
-ALGORITHMS = ("ddpg", "ppo", "td3", "sac")
+ALGORITHMS = BASELINES
 
 
 class BoxScaler(BaseFeaturesExtractor):
@@ -182,12 +183,14 @@ def acting_weights(model: BaseAlgorithm, config: BaselineConfig) -> dict[str, An
     }
 
 
-def load_acting_policy(saved: dict[str, Any], observation_space: gym.spaces.Box) -> BasePolicy:
+def load_acting_policy(
+    saved: dict[str, Any], observation_space: gym.spaces.Box, action_space: gym.spaces.Box
+) -> BasePolicy:
     """Rebuild the SB3 policy of a ``policy.pt`` written by ``acting_weights``."""
     algorithm = saved["algorithm"]
     policy = POLICY_CLASSES[algorithm](
         observation_space,
-        gym.spaces.Box(-1.0, 1.0, (6,), dtype=np.float32),
+        action_space,
         lambda _: 0.0,
         **policy_kwargs(algorithm, saved["hidden"]),
     )
@@ -233,8 +236,7 @@ class BaselineRun:
 
     def __init__(self, config: BaselineConfig, run_dir: Path, resume: bool, progress: bool) -> None:
         self.config, self.run_dir = config, run_dir
-        self.meta = run_dir / "checkpoint.pt"
-        check_run_dir(run_dir, self.meta, resume)
+        self.meta = check_run_dir(run_dir, resume)
         self.problem = TaskProblem(config.task, config.engine)
         self.env = KickSb3VecEnv(config.task, config.n_envs, config.engine)
         rows: list[dict[str, float]] = []
@@ -253,9 +255,9 @@ class BaselineRun:
             self.model = build_model(config, self.env)
         self.model.set_logger(configure(None, []))  # silent; read by ``record`` for the critic's loss
         (run_dir / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1) + "\n")
-        title = f"{config.algorithm.upper()} (SB3) on {self.problem.task.id}"
-        self.curve = Curve(run_dir, title, rows, elapsed)
-        self.bar = progress_bar(config.total_samples, self.model.num_timesteps, progress, title.split(" (")[0])
+        name = config.algorithm.upper()
+        self.curve = Curve(run_dir, f"{name} (SB3) on {self.problem.task.id}", rows, elapsed)
+        self.bar = progress_bar(config.total_samples, self.model.num_timesteps, progress, name)
 
     def act(self, states: np.ndarray) -> np.ndarray:
         return self.model.predict(states.astype(np.float32), deterministic=True)[0]

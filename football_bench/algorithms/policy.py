@@ -33,7 +33,7 @@ class ActorAgent:
         if "algorithm" in saved:
             from football_bench.algorithms.baselines import load_acting_policy
 
-            policy = load_acting_policy(saved, spec.observation_space)
+            policy = load_acting_policy(saved, spec.observation_space, spec.action_space)
             self._act = lambda obs: policy.predict(obs.astype(np.float32), deterministic=True)[0]
         else:
             actor = Actor(spec.obs_low, spec.obs_high, tuple(saved["hidden"]))

@@ -79,13 +79,15 @@ def time_to_fraction(rows: list[dict[str, float]], fraction: float) -> dict[str,
     return {"samples": None, "wall_time_s": None}
 
 
-def check_run_dir(run_dir: Path, checkpoint: Path, resume: bool) -> None:
-    """Refuse to overwrite a run, or to resume one that is not there."""
+def check_run_dir(run_dir: Path, resume: bool) -> Path:
+    """Refuse to overwrite a run, or to resume one that is not there; returns the run's ``checkpoint.pt``."""
+    checkpoint = run_dir / "checkpoint.pt"
     if checkpoint.exists() and not resume:
         raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it, or choose another --out.")
     if resume and not checkpoint.exists():
         raise ValueError(f"{run_dir} holds no checkpoint to resume from.")
     run_dir.mkdir(parents=True, exist_ok=True)
+    return checkpoint
 
 
 def check_same_settings(run_dir: Path, saved: dict[str, Any], config: dict[str, Any]) -> None:
@@ -147,8 +149,7 @@ def progress_bar(total: int, initial: int, progress: bool, desc: str) -> tqdm:
 def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, progress: bool = True) -> dict:
     """Train IRRL under ``config`` into ``run_dir``; returns the run's summary."""
     run_dir = Path(run_dir)
-    checkpoint = run_dir / "checkpoint.pt"
-    check_run_dir(run_dir, checkpoint, resume)
+    checkpoint = check_run_dir(run_dir, resume)
     problem = TaskProblem(config.task, config.engine)
     learner = IRRL(config, problem)
     rows: list[dict[str, float]] = []
