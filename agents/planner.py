@@ -39,7 +39,6 @@ SCHEDULE = [(256, 4)] + [(96, 8)] * 3 + [(64, 24)] * 7
 ELITES = 8
 INIT_STD = np.array([0.15, 0.15, 0.15, 0.3, 0.3, 0.3])
 MIN_STD = 0.005
-REWARD_WEIGHT = 0.1
 CHUNK = 200
 CURL_EDGE_M = 3.6
 CURL_ELEVATION_DEG = 10.0
@@ -50,6 +49,9 @@ CURL_SPIN_RADPS = 50.0
 class Agent:
     name = "planner"
     category = "model-based"
+    success_weight = 1.0
+    reward_weight = 0.1
+    """The search maximizes ``success_weight * success rate + reward_weight * mean reward``."""
 
     def __init__(self, spec) -> None:
         self.task = get_task(spec.task_id)
@@ -103,7 +105,7 @@ class Agent:
         planes, stops = self.task.planes(states)
         flights = self.engine.fly(states[:, :3], v, w, tiled, planes_y_m=planes, plane_stops=stops)
         outcome = self.task.outcome(states, flights, tiled).reshape(n, population, draws)
-        return outcome.success.mean(axis=2) + REWARD_WEIGHT * outcome.reward.mean(axis=2)
+        return self.success_weight * outcome.success.mean(axis=2) + self.reward_weight * outcome.reward.mean(axis=2)
 
     def _starts(self, obs: np.ndarray) -> np.ndarray:
         """Initial kicks: the straight vacuum-ballistic one and, for Chip, a kick past either edge

@@ -221,6 +221,19 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _diagnose(args: argparse.Namespace) -> int:
+    from football_bench.algorithms.diagnose import diagnose, format_diagnosis, plot_diagnosis
+
+    doc = diagnose(args.run_dir, n_states=args.states, flights=args.flights)
+    out = args.out or args.run_dir
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "diagnosis.json").write_text(json.dumps(doc, indent=1) + "\n")
+    plot_diagnosis(doc, out / "diagnosis.png")
+    print(format_diagnosis(doc))
+    print(f"written: {out / 'diagnosis.json'}, {out / 'diagnosis.png'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="football-bench",
@@ -306,6 +319,15 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--batch", type=int, default=1000)
     lb.add_argument("--quiet", action="store_true")
     lb.set_defaults(run=_leaderboard)
+
+    dg = sub.add_parser(
+        "diagnose", help="an IRRL run's kicks and critic against the planner's: why it falls short of the ceiling"
+    )
+    dg.add_argument("run_dir", metavar="RUN", type=Path, help="an IRRL run directory (with its checkpoint.pt)")
+    dg.add_argument("--states", type=int, default=60, help="validation states (default 60)")
+    dg.add_argument("--flights", type=int, default=200, help="uncertain flights per kick (default 200)")
+    dg.add_argument("--out", type=Path, help="folder for diagnosis.json and .png (default: the run directory)")
+    dg.set_defaults(run=_diagnose)
 
     cmp = sub.add_parser("compare", help="paired comparison of two result files (difference in Re, McNemar)")
     cmp.add_argument("a", type=Path)

@@ -6,6 +6,8 @@ from pathlib import Path
 
 REPO_ROOT: Path = Path(__file__).resolve().parent.parent
 ASSETS_DIR: Path = REPO_ROOT / "assets"
+AGENTS_DIR: Path = REPO_ROOT / "agents"
+"""The reference agents (agent files of the submission contract)."""
 
 BALL_XML: Path = ASSETS_DIR / "ball.xml"
 SCENE_FLIGHT_XML: Path = ASSETS_DIR / "scene_flight.xml"

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import json
+import shutil
 
 import numpy as np
 import pytest
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
 from football_bench.algorithms.train import train_irrl
+from football_bench.cli import main
 
 
 class NoisyTarget:
@@ -76,19 +79,22 @@ def test_same_seed_same_learning():
     assert not np.array_equal(run(1), run(2))
 
 
-def test_train_run_resumes_to_the_same_curve(tmp_path):
-    config = IRRLConfig.for_task(
-        "pass",
-        total_samples=3 * 512,
+def tiny_pass_config(**kw) -> IRRLConfig:
+    """Pass-v0's config cut down to seconds: 256 states an iteration, 2 critic updates, 32-32 networks."""
+    base = dict(
         states_per_iteration=256,
         critic_updates_per_iteration=2,
         eval_every_samples=512,
         n_validation_states=100,
         hidden=[32, 32],
         warmup_samples=256,
-        lr_final_fraction=1.0,  # a decay follows total_samples, which this test changes on resume
-        time_budget_s=600.0,
     )
+    return IRRLConfig.for_task("pass", **{**base, **kw})
+
+
+def test_train_run_resumes_to_the_same_curve(tmp_path):
+    # lr_final_fraction 1: a decay follows total_samples, which this test changes on resume.
+    config = tiny_pass_config(total_samples=3 * 512, lr_final_fraction=1.0, time_budget_s=600.0)
     straight = train_irrl(config, tmp_path / "straight", progress=False)
     train_irrl(dataclasses.replace(config, total_samples=2 * 512), tmp_path / "resumed", progress=False)
     with pytest.raises(ValueError, match="already holds a run"):
@@ -115,3 +121,40 @@ def test_config_files_are_complete_and_typed():
             assert config.task == task and config.setting == setting
     with pytest.raises(ValueError, match="no IRRL config"):
         IRRLConfig.for_task("pass", "turbo")
+
+
+@pytest.fixture(scope="module")
+def tiny_pass_run(tmp_path_factory):
+    """A barely trained IRRL run on Pass-v0 (its actor and critic are what diagnose reads)."""
+    run_dir = tmp_path_factory.mktemp("run") / "irrl-pass"
+    train_irrl(tiny_pass_config(total_samples=512), run_dir, progress=False)
+    return run_dir
+
+
+def test_diagnose_compares_the_actor_with_both_planners(tiny_pass_run, tmp_path, capsys):
+    assert main(["diagnose", str(tiny_pass_run), "--states", "2", "--flights", "8", "--out", str(tmp_path)]) == 0
+    assert "planner (reward)" in capsys.readouterr().out
+    doc = json.loads((tmp_path / "diagnosis.json").read_text())
+    assert (tmp_path / "diagnosis.png").stat().st_size > 10_000
+    kicks, line = doc["kicks"], doc["line"]
+    assert set(kicks) == {"actor", "planner (success)", "planner (reward)"}
+    # Both ends of the line are the kicks themselves, flown on the same parameter draws.
+    assert line[0] == {"lambda": 0.0, **kicks["actor"]}
+    assert line[-1] == {"lambda": 1.0, **kicks["planner (reward)"]}
+    # The planners search the simulator itself; 512 training states leave the actor far behind.
+    assert kicks["planner (reward)"]["reward"] > kicks["actor"]["reward"]
+    assert kicks["planner (success)"]["success"] > kicks["actor"]["success"]
+
+
+def test_diagnose_refuses_what_it_cannot_read(tiny_pass_run, tmp_path, capsys):
+    assert main(["diagnose", str(tmp_path)]) == 1
+    assert "not a training run directory" in capsys.readouterr().err
+    run = tmp_path / "copy"
+    shutil.copytree(tiny_pass_run, run)
+    (run / "checkpoint.pt").unlink()
+    assert main(["diagnose", str(run)]) == 1
+    assert "no checkpoint.pt" in capsys.readouterr().err
+    config = json.loads((run / "config.json").read_text())
+    (run / "config.json").write_text(json.dumps({**config, "algorithm": "ddpg"}))
+    assert main(["diagnose", str(run)]) == 1
+    assert "a ddpg run" in capsys.readouterr().err

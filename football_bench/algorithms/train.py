@@ -33,9 +33,15 @@ BUDGET_FIELDS = frozenset({"total_samples", "time_budget_s"})
 Act = Callable[[np.ndarray], np.ndarray]
 
 
+def validation_rngs(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """The validation seed's two streams: states, and the flights' physical parameters."""
+    states_rng, flights_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    return states_rng, flights_rng
+
+
 def validate(act: Act, problem: OneStepProblem, n: int, seed: int) -> tuple[float, float]:
     """Greedy policy on ``n`` validation states, one flight each; the same states and flights every time."""
-    states_rng, flights_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+    states_rng, flights_rng = validation_rngs(seed)
     states = problem.sample_states(states_rng, n)
     rewards, success = problem.score(states, act(states), flights_rng, 1)
     return float(success.mean()), float(rewards.mean())

@@ -1,0 +1,134 @@
+"""Why a trained IRRL run falls short of the model-based ceiling: its kicks against the planner's.
+
+On validation states (the run's validation seed, never the test seed) three kicks per state are
+each flown ``flights`` times with fresh physical parameters: the run's actor's, the planner's that
+maximizes the success rate (``agents/planner.py``) and the planner's that maximizes the expected
+reward (``agents/planner_reward.py``). For each: success rate, mean reward, mean unit time cost
+and the run's critic's Q. Then the profile on the straight line in action space from the actor's
+kick to the reward-maximizing one. A dip in the true reward along that line means the actor sits
+in another local optimum of the reward; Q far below the true reward means the critic has not
+learnt that region (a smooth fit of a sharp peak, or too little data there).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from football_bench.algorithms.irrl import IRRLConfig
+from football_bench.algorithms.networks import Critic
+from football_bench.algorithms.train import validation_rngs
+from football_bench.constants import AGENTS_DIR
+from football_bench.evaluation.contract import load_agent, task_spec
+from football_bench.tasks import get_task
+
+PLANNERS = {"planner (success)": "planner.py", "planner (reward)": "planner_reward.py"}
+LINE_POINTS = 11
+
+
+def _critic(run_dir: Path, config: IRRLConfig, obs_low: np.ndarray, obs_high: np.ndarray) -> Critic:
+    checkpoint = run_dir / "checkpoint.pt"
+    if not checkpoint.is_file():
+        raise ValueError(
+            f"{run_dir} has no checkpoint.pt: diagnose needs the critic of a local IRRL run "
+            "(checkpoints are not in git; train one with `football-bench train irrl`)."
+        )
+    critic = Critic(obs_low, obs_high, tuple(config.hidden))
+    critic.load_state_dict(torch.load(checkpoint, weights_only=False)["learner"]["critic"])
+    return critic.eval()
+
+
+def _run_config(run_dir: Path) -> IRRLConfig:
+    path = run_dir / "config.json"
+    if not path.is_file():
+        raise ValueError(f"{run_dir} is not a training run directory (no config.json).")
+    saved = json.loads(path.read_text())
+    if "algorithm" in saved:
+        raise ValueError(f"{run_dir} is a {saved['algorithm']} run; diagnose reads IRRL runs (actor and critic).")
+    return IRRLConfig(**saved)
+
+
+def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: int = 0) -> dict[str, Any]:
+    """The comparison described in the module docstring, as a JSON-ready dict."""
+    run_dir = Path(run_dir)
+    config = _run_config(run_dir)
+    task = get_task(config.task)
+    spec = task_spec(task)
+    critic = _critic(run_dir, config, task.obs_low, task.obs_high)
+    states = task.sample_states(validation_rngs(config.validation_seed)[0], n_states)
+    actions = {"actor": load_agent(run_dir / "policy.pt", spec).agent.act(states)}
+    for label, file in PLANNERS.items():
+        actions[label] = load_agent(AGENTS_DIR / file, spec).agent.act(states)
+
+    def fly(a: np.ndarray) -> dict[str, float]:
+        # The same parameter draws for every kick: differences are the kicks', not the draws'.
+        outcome, _ = task.fly(states, a, np.random.default_rng(seed), repeats=flights)
+        with torch.no_grad():
+            q = critic(torch.as_tensor(states, dtype=torch.float32), torch.as_tensor(a, dtype=torch.float32))
+        return {
+            "success": float(outcome.success.mean()),
+            "reward": float(outcome.reward.mean()),
+            "t_s_spm": float(outcome.t_s_spm.mean()),
+            "critic_q": float(q.mean()),
+            "states_below_90pct": int((outcome.success.mean(axis=1) < 0.9).sum()),
+        }
+
+    start, end = actions["actor"], actions["planner (reward)"]
+    return {
+        "run": str(run_dir),
+        "task": task.id,
+        "states": n_states,
+        "flights_per_kick": flights,
+        "validation_seed": config.validation_seed,
+        "kicks": {label: fly(a) for label, a in actions.items()},
+        "line": [
+            {"lambda": float(lam), **fly(((1 - lam) * start + lam * end).astype(np.float32))}
+            for lam in np.linspace(0.0, 1.0, LINE_POINTS)
+        ],
+    }
+
+
+def format_diagnosis(doc: dict[str, Any]) -> str:
+    lines = [
+        f"{doc['task']}: {doc['run']}, {doc['states']} validation states x {doc['flights_per_kick']} flights per kick",
+        f"{'kick':<20} {'success':>8} {'reward':>8} {'critic Q':>9} {'t_s [s/m]':>10} {'states < 90 %':>14}",
+    ]
+    for label, k in doc["kicks"].items():
+        lines.append(
+            f"{label:<20} {100 * k['success']:7.1f}% {k['reward']:8.4f} {k['critic_q']:9.4f} "
+            f"{k['t_s_spm']:10.4f} {k['states_below_90pct']:14d}"
+        )
+    lines.append("line from the actor's kick (0) to the reward-maximizing planner's (1):")
+    for p in doc["line"]:
+        lines.append(
+            f"  {p['lambda']:.1f}  reward {p['reward']:.4f}  critic Q {p['critic_q']:.4f}  "
+            f"success {100 * p['success']:5.1f}%  t_s {p['t_s_spm']:.4f}"
+        )
+    return "\n".join(lines)
+
+
+def plot_diagnosis(doc: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    lam = [p["lambda"] for p in doc["line"]]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    top.plot(lam, [p["reward"] for p in doc["line"]], marker="o", label="true mean reward")
+    top.plot(lam, [p["critic_q"] for p in doc["line"]], marker="s", label="critic Q")
+    top.set_ylabel("reward")
+    top.legend()
+    bottom.plot(lam, [100 * p["success"] for p in doc["line"]], marker="o", color="C2")
+    bottom.set_ylabel("success rate [%]")
+    bottom.set_xlabel("0: the actor's kick  ->  1: the reward-maximizing planner's kick")
+    top.set_title(f"{doc['task']}: {Path(doc['run']).name}, {doc['states']} validation states")
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
