@@ -14,7 +14,7 @@ from statsmodels.stats.proportion import proportion_confint
 
 import football_bench
 from football_bench.cli import main
-from football_bench.constants import REPO_ROOT
+from football_bench.constants import AGENTS_DIR, REPO_ROOT
 from football_bench.evaluation import (
     PUBLIC,
     CompareError,
@@ -32,7 +32,7 @@ from football_bench.evaluation import results as results_module
 from football_bench.evaluation.protocol import HIDDEN_SEED_ENV, Seed, reliability_states
 from football_bench.tasks import get_task, kick_to_action
 
-AGENTS = REPO_ROOT / "agents"
+AGENTS = AGENTS_DIR
 BIG_SEED = 2**100 + 12345
 
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from football_bench.constants import REPO_ROOT
+from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation import AgentError, load_agent, task_spec
 from football_bench.evaluation.validate import validate_agent
 from football_bench.tasks import get_task
 
-TRAINED = sorted(p for p in (REPO_ROOT / "agents").glob("*_*.py"))
+TRAINED = sorted(p for task in ("pass", "chip") for p in AGENTS_DIR.glob(f"*_{task}.py"))
+"""The trained reference agents, ``<algorithm>_<task>.py``."""
 
 
 def test_every_algorithm_has_an_agent_per_task():

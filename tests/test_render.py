@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from football_bench.cli import main
-from football_bench.constants import REPO_ROOT
+from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation import evaluate
 from football_bench.plots import evaluation_plots
 from football_bench.render import FPS, HOLD_S, SceneRenderer, camera_for, render_kicks
 from football_bench.tasks import get_task, kick_to_action
 
-AGENTS = REPO_ROOT / "agents"
+AGENTS = AGENTS_DIR
 
 
 class Chipper:
