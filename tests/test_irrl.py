@@ -158,3 +158,6 @@ def test_diagnose_refuses_what_it_cannot_read(tiny_pass_run, tmp_path, capsys):
     (run / "config.json").write_text(json.dumps({**config, "algorithm": "ddpg"}))
     assert main(["diagnose", str(run)]) == 1
     assert "a ddpg run" in capsys.readouterr().err
+    (run / "config.json").write_text(json.dumps({**config, "gamma": 0.9}))
+    assert main(["diagnose", str(run)]) == 1
+    assert "settings ['gamma'] are not IRRL's" in capsys.readouterr().err
