@@ -160,4 +160,4 @@ def test_diagnose_refuses_what_it_cannot_read(tiny_pass_run, tmp_path, capsys):
     assert "a ddpg run" in capsys.readouterr().err
     (run / "config.json").write_text(json.dumps({**config, "gamma": 0.9}))
     assert main(["diagnose", str(run)]) == 1
-    assert "settings ['gamma'] are not IRRL's" in capsys.readouterr().err
+    assert "unknown IRRL settings ['gamma']" in capsys.readouterr().err

@@ -44,7 +44,12 @@ class RunConfig:
             values = tomllib.loads(path.read_text())
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"{path}: not valid TOML ({exc}).") from None
+        return cls.from_dict(values, str(path), **overrides)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any], origin: str, **overrides: Any) -> Self:
+        """The config of ``values`` (read from ``origin``, named in errors); unknown keys are refused."""
         unknown = set(values) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
-            raise ValueError(f"{path}: unknown {cls.KIND} settings {sorted(unknown)}.")
+            raise ValueError(f"{origin}: unknown {cls.KIND} settings {sorted(unknown)}.")
         return cls(**{**values, **{k: v for k, v in overrides.items() if v is not None}})

@@ -12,7 +12,6 @@ learnt that region (a smooth fit of a sharp peak, or too little data there).
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -50,10 +49,7 @@ def _run_config(run_dir: Path) -> IRRLConfig:
     saved = json.loads(path.read_text())
     if "algorithm" in saved:
         raise ValueError(f"{run_dir} is a {saved['algorithm']} run; diagnose reads IRRL runs (actor and critic).")
-    unknown = set(saved) - {f.name for f in dataclasses.fields(IRRLConfig)}
-    if unknown:
-        raise ValueError(f"{path}: settings {sorted(unknown)} are not IRRL's; diagnose reads IRRL runs.")
-    return IRRLConfig(**saved)
+    return IRRLConfig.from_dict(saved, str(path))
 
 
 def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: int = 0) -> dict[str, Any]:
