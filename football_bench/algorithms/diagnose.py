@@ -77,17 +77,20 @@ def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: 
             "states_below_90pct": int((outcome.success.mean(axis=1) < 0.9).sum()),
         }
 
+    kicks = {label: fly(a) for label, a in actions.items()}
     start, end = actions["actor"], actions["planner (reward)"]
+    inner = np.linspace(0.0, 1.0, LINE_POINTS)[1:-1]  # the ends are the two kicks, flown above
     return {
         "run": str(run_dir),
         "task": task.id,
         "states": n_states,
         "flights_per_kick": flights,
         "validation_seed": config.validation_seed,
-        "kicks": {label: fly(a) for label, a in actions.items()},
+        "kicks": kicks,
         "line": [
-            {"lambda": float(lam), **fly(((1 - lam) * start + lam * end).astype(np.float32))}
-            for lam in np.linspace(0.0, 1.0, LINE_POINTS)
+            {"lambda": 0.0, **kicks["actor"]},
+            *({"lambda": float(lam), **fly(((1 - lam) * start + lam * end).astype(np.float32))} for lam in inner),
+            {"lambda": 1.0, **kicks["planner (reward)"]},
         ],
     }
 
