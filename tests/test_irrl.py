@@ -9,10 +9,13 @@ import shutil
 
 import numpy as np
 import pytest
+import torch
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
+from football_bench.algorithms.networks import Actor, ball_head
 from football_bench.algorithms.train import train_irrl
 from football_bench.cli import main
+from football_bench.tasks import action_to_kick, kick_to_action
 
 
 class NoisyTarget:
@@ -56,9 +59,10 @@ def small_config(**kw) -> IRRLConfig:
     return IRRLConfig(**{**base, **kw})
 
 
-def test_irrl_learns_a_noisy_one_step_problem():
-    problem = NoisyTarget()
-    learner = IRRL(small_config(), problem)
+@pytest.mark.parametrize("head", ["cube", "ball"])
+def test_irrl_learns_a_noisy_one_step_problem(head):
+    problem = NoisyTarget()  # its optimum lies under both caps, so both heads reach it
+    learner = IRRL(small_config(actor_head=head), problem)
     states = problem.sample_states(np.random.default_rng(99), 500)
     before = np.sqrt(np.sum((learner.act(states) - problem.optimum(states)) ** 2, axis=1)).mean()
     while learner.samples < learner.config.total_samples:
@@ -77,6 +81,25 @@ def test_same_seed_same_learning():
 
     np.testing.assert_array_equal(run(1), run(1))
     assert not np.array_equal(run(1), run(2))
+
+
+def test_ball_head_gives_every_kick_under_the_caps_once():
+    raw = torch.as_tensor(np.random.default_rng(0).normal(0.0, 3.0, (20_000, 6)), dtype=torch.float32)
+    raw[:4] = torch.tensor([[40.0, 0, 0, 0, 0, 0], [0, 0, -40.0, 0, 0, 0], [0, 0, 40.0, 0, 0, 40.0], [0.0] * 6])
+    raw.requires_grad_()
+    action = ball_head(raw)
+    action.sum().backward()
+    assert torch.isfinite(raw.grad).all()
+    a = action.detach().numpy().astype(np.float64)
+    assert np.abs(a).max() <= 1.0
+    v, w = action_to_kick(a)
+    # No kick was rescaled to a cap: the action is the canonical one of its own kick.
+    np.testing.assert_allclose(kick_to_action(v, w), a, atol=1e-5)
+    np.testing.assert_allclose(v[3], [0.0, 0.0, 17.0], atol=1e-6)  # raw 0: 17 m/s straight up, no spin
+    assert np.linalg.norm(v, axis=1).max() > 0.999 * 34.0 and np.linalg.norm(w, axis=1).max() > 0.999 * 62.8
+    assert v[:, 2].min() >= 0.0
+    with pytest.raises(ValueError, match="unknown actor head 'sphere'"):
+        Actor(np.zeros(2), np.ones(2), (8,), head="sphere")
 
 
 def tiny_pass_config(**kw) -> IRRLConfig:
@@ -144,6 +167,11 @@ def test_diagnose_compares_the_actor_with_both_planners(tiny_pass_run, tmp_path,
     # The planners search the simulator itself; 512 training states leave the actor far behind.
     assert kicks["planner (reward)"]["reward"] > kicks["actor"]["reward"]
     assert kicks["planner (success)"]["success"] > kicks["actor"]["success"]
+    # Under no action error a kick is itself; the planner's optimum only loses under an error.
+    jitter = doc["jitter"]["planner (reward)"]
+    assert [r["std"] for r in jitter] == [0.0, 0.0025, 0.005, 0.01, 0.02]
+    assert jitter[0] == {"std": 0.0, **kicks["planner (reward)"]}
+    assert jitter[-1]["reward"] < jitter[0]["reward"]
 
 
 def test_diagnose_refuses_what_it_cannot_read(tiny_pass_run, tmp_path, capsys):

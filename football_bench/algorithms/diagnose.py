@@ -7,7 +7,10 @@ reward (``agents/planner_reward.py``). For each: success rate, mean reward, mean
 and the run's critic's Q. Then the profile on the straight line in action space from the actor's
 kick to the reward-maximizing one. A dip in the true reward along that line means the actor sits
 in another local optimum of the reward; Q far below the true reward means the critic has not
-learnt that region (a smooth fit of a sharp peak, or too little data there).
+learnt that region (a smooth fit of a sharp peak, or too little data there). Last, each kick
+under a small action error (Gaussian, std ``JITTER`` on every normalized entry): an optimum whose
+reward falls below the actor's under an error a trained network makes is one a learner with
+that error rightly avoids.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from football_bench.tasks import get_task
 
 PLANNERS = {"planner (success)": "planner.py", "planner (reward)": "planner_reward.py"}
 LINE_POINTS = 11
+JITTER = (0.0025, 0.005, 0.01, 0.02)
 
 
 def _critic(run_dir: Path, config: IRRLConfig, obs_low: np.ndarray, obs_high: np.ndarray) -> Critic:
@@ -78,6 +82,11 @@ def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: 
         }
 
     kicks = {label: fly(a) for label, a in actions.items()}
+    error = np.random.default_rng(seed + 1).normal(size=actions["actor"].shape)  # one error draw for all
+    jitter = {
+        label: [{"std": std, **fly(np.clip(a + std * error, -1.0, 1.0).astype(np.float32))} for std in (0.0, *JITTER)]
+        for label, a in actions.items()
+    }
     start, end = actions["actor"], actions["planner (reward)"]
     inner = np.linspace(0.0, 1.0, LINE_POINTS)[1:-1]  # the ends are the two kicks, flown above
     return {
@@ -92,6 +101,7 @@ def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: 
             *({"lambda": float(lam), **fly(((1 - lam) * start + lam * end).astype(np.float32))} for lam in inner),
             {"lambda": 1.0, **kicks["planner (reward)"]},
         ],
+        "jitter": jitter,
     }
 
 
@@ -111,6 +121,10 @@ def format_diagnosis(doc: dict[str, Any]) -> str:
             f"  {p['lambda']:.1f}  reward {p['reward']:.4f}  critic Q {p['critic_q']:.4f}  "
             f"success {100 * p['success']:5.1f}%  t_s {p['t_s_spm']:.4f}"
         )
+    lines.append("each kick under an action error of std (normalized units): mean reward / success")
+    for label, rows in doc["jitter"].items():
+        cells = "  ".join(f"{r['std']:.4f}: {r['reward']:.4f} / {100 * r['success']:5.1f}%" for r in rows)
+        lines.append(f"  {label:<18} {cells}")
     return "\n".join(lines)
 
 
@@ -121,7 +135,7 @@ def plot_diagnosis(doc: dict[str, Any], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     lam = [p["lambda"] for p in doc["line"]]
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, ((top, err_top), (bottom, err_bottom)) = plt.subplots(2, 2, figsize=(12, 6), sharex="col")
     top.plot(lam, [p["reward"] for p in doc["line"]], marker="o", label="true mean reward")
     top.plot(lam, [p["critic_q"] for p in doc["line"]], marker="s", label="critic Q")
     top.set_ylabel("reward")
@@ -130,7 +144,14 @@ def plot_diagnosis(doc: dict[str, Any], path: Path) -> None:
     bottom.set_ylabel("success rate [%]")
     bottom.set_xlabel("0: the actor's kick  ->  1: the reward-maximizing planner's kick")
     top.set_title(f"{doc['task']}: {Path(doc['run']).name}, {doc['states']} validation states")
-    for ax in (top, bottom):
+    for label, rows in doc["jitter"].items():
+        std = [r["std"] for r in rows]
+        err_top.plot(std, [r["reward"] for r in rows], marker="o", label=label)
+        err_bottom.plot(std, [100 * r["success"] for r in rows], marker="o", label=label)
+    err_top.set_title("each kick under an action error")
+    err_top.legend()
+    err_bottom.set_xlabel("action error, std per normalized entry")
+    for ax in (top, bottom, err_top, err_bottom):
         ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

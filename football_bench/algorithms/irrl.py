@@ -20,6 +20,7 @@ import torch
 from football_bench.algorithms.config import CONFIG_DIR, RunConfig
 from football_bench.algorithms.networks import Actor, Critic
 from football_bench.algorithms.problem import OneStepProblem
+from football_bench.tasks import action_to_kick, kick_to_action
 
 
 @dataclass
@@ -50,6 +51,11 @@ class IRRLConfig(RunConfig):
     noise_end: float = 0.02
     noise_decay_samples: int = 200_000
     """Gaussian exploration noise on the normalized action: std decays exponentially from start to end."""
+    actor_head: str = "cube"
+    """The actor's output head (``networks.ACTOR_HEADS``): ``cube`` (tanh per entry, as in the paper) or
+    ``ball`` (only actions the task does not rescale to its speed and spin caps). With ``ball`` the
+    explored actions are stored in the same canonical form: a noisy action past a cap is stored as the
+    action of the kick it gives."""
     warmup_samples: int = 2_048
     """States acted on uniformly at random before the actor takes over."""
     replay_size: int = 1_000_000
@@ -110,7 +116,7 @@ class IRRL:
         self.config, self.problem = config, problem
         torch.manual_seed(config.seed)
         low, high = problem.obs_low, problem.obs_high
-        self.actor = Actor(low, high, tuple(config.hidden))
+        self.actor = Actor(low, high, tuple(config.hidden), config.actor_head)
         self.critic = Critic(low, high, tuple(config.hidden))
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
@@ -137,6 +143,8 @@ class IRRL:
         else:
             noise = self.rng_noise.normal(0.0, c.noise_std(self.samples), (len(states), 6))
             actions = np.clip(self.act(states) + noise, -1.0, 1.0).astype(np.float32)
+        if c.actor_head == "ball":
+            actions = kick_to_action(*action_to_kick(actions)).astype(np.float32)
         rewards, success = self.problem.score(states, actions, self.rng_flights, c.repeats)
         scale = 1.0 - (1.0 - c.lr_final_fraction) * min(self.samples / max(c.total_samples, 1), 1.0)
         for opt, lr in ((self.actor_opt, c.actor_lr), (self.critic_opt, c.critic_lr)):
@@ -222,6 +230,7 @@ class IRRL:
         return {
             "state_dict": actor.state_dict(),
             "hidden": list(self.config.hidden),
+            "head": self.config.actor_head,
             "task": self.config.task,
             "samples": self.samples,
         }

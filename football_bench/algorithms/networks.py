@@ -2,9 +2,20 @@
 
 Both take the state scaled to [-1, 1] by the task's observation bounds (constant entries,
 such as z0 = 0, map to 0). Architecture (defaults; Table 1 of the paper asks for about 200k
-parameters each): actor ``obs -> 512 -> 384 -> 6`` with ReLU and a tanh output, 202,374
+parameters each): actor ``obs -> 512 -> 384 -> 6`` with ReLU and an output head, 202,374
 parameters on Pass-v0 (203,398 on Chip-v0); critic ``(obs, action) -> 512 -> 384 -> 1`` with
 ReLU, 203,521 (204,545).
+
+The actor's head (no parameters of its own) is one of ``ACTOR_HEADS``:
+
+- ``cube``: tanh on each entry, the whole action box. Where the velocity triple or the spin
+  triple lies outside its unit ball the task scales the kick down to the cap (SPEC §3), so a
+  whole region of actions gives the same kick, Q is flat there and grad_a Q cannot pull the
+  actor out: actors trained with this head end on the cap (full spin on every kick).
+- ``ball``: maps onto the actions the task does not rescale, one action per kick: the spin
+  triple radially squashed into the open unit ball, the velocity triple
+  ``(a0, a1, (a2 + 1) / 2)`` into the open upper half ball. Every kick below the caps stays
+  reachable and the gradient never vanishes on a plateau of the cap.
 """
 
 from __future__ import annotations
@@ -39,16 +50,37 @@ class ObsScaler(nn.Module):
         return (obs - self.centre) / self.half_span
 
 
-class Actor(nn.Module):
-    """Deterministic policy mu(s) in [-1, 1]^6."""
+def _squash(raw: torch.Tensor) -> torch.Tensor:
+    """Radial squash of R^k into the open unit ball: direction kept, length ``tanh(|raw|)``."""
+    norm = torch.sqrt((raw * raw).sum(-1, keepdim=True) + 1e-12)
+    return raw * (torch.tanh(norm) / norm)
 
-    def __init__(self, low: np.ndarray, high: np.ndarray, hidden: tuple[int, ...] = (512, 384), action_dim: int = 6):
+
+def ball_head(raw: torch.Tensor) -> torch.Tensor:
+    """Unbounded ``(..., 6)`` onto the actions whose kicks are below both caps (module docstring)."""
+    horizontal = _squash(raw[..., 0:2])
+    rise = torch.sqrt((1.0 - (horizontal * horizontal).sum(-1, keepdim=True)).clamp_min(1e-12)) * torch.sigmoid(
+        raw[..., 2:3]
+    )
+    return torch.cat([horizontal, 2.0 * rise - 1.0, _squash(raw[..., 3:6])], dim=-1)
+
+
+ACTOR_HEADS = {"cube": torch.tanh, "ball": ball_head}
+
+
+class Actor(nn.Module):
+    """Deterministic policy mu(s) in [-1, 1]^6, through one of ``ACTOR_HEADS``."""
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, hidden: tuple[int, ...] = (512, 384), head: str = "cube"):
         super().__init__()
+        if head not in ACTOR_HEADS:
+            raise ValueError(f"unknown actor head {head!r}; choose one of {sorted(ACTOR_HEADS)}.")
         self.scale = ObsScaler(low, high)
-        self.net = mlp([len(low), *hidden, action_dim], nn.Tanh())
+        self.net = mlp([len(low), *hidden, 6])
+        self.head = ACTOR_HEADS[head]
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.net(self.scale(obs))
+        return self.head(self.net(self.scale(obs)))
 
 
 class Critic(nn.Module):

@@ -36,7 +36,7 @@ class ActorAgent:
             policy = load_acting_policy(saved, spec.observation_space, spec.action_space)
             self._act = lambda obs: policy.predict(obs.astype(np.float32), deterministic=True)[0]
         else:
-            actor = Actor(spec.obs_low, spec.obs_high, tuple(saved["hidden"]))
+            actor = Actor(spec.obs_low, spec.obs_high, tuple(saved["hidden"]), saved.get("head", "cube"))
             actor.load_state_dict(saved["state_dict"])
             actor.eval()
             self._act = lambda obs: actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
