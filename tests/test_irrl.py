@@ -13,6 +13,7 @@ import torch
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
 from football_bench.algorithms.networks import Actor, ball_head
+from football_bench.algorithms.problem import TaskProblem
 from football_bench.algorithms.train import train_irrl
 from football_bench.cli import main
 from football_bench.tasks import action_to_kick, kick_to_action
@@ -115,6 +116,21 @@ def tiny_pass_config(**kw) -> IRRLConfig:
     return IRRLConfig.for_task("pass", **{**base, **kw})
 
 
+def test_spin_is_held_at_zero_until_it_is_freed():
+    config = tiny_pass_config(spin_free_after_samples=768, actor_head="ball", critic_updates_per_iteration=8)
+    learner = IRRL(config, TaskProblem("pass"))
+    states = learner.problem.sample_states(np.random.default_rng(5), 64)
+    for _ in range(3):  # 768 states: warm-up, then the actor with exploration noise
+        learner.iteration()
+        assert np.all(learner.act(states)[:, 3:] == 0.0)
+    assert np.all(learner.replay.a[: learner.replay.count, 3:] == 0.0)
+    assert np.abs(learner.replay.a[: learner.replay.count, :3]).max() > 0.5
+    learner.iteration()  # spin is free: explored at once, learnt by the actor from here on
+    assert np.abs(learner.replay.a[768:1024, 3:]).min(axis=1).max() > 0.0
+    learner.iteration()
+    assert np.abs(learner.act(states)[:, 3:]).max() > 0.0
+
+
 def test_train_run_resumes_to_the_same_curve(tmp_path):
     # lr_final_fraction 1: a decay follows total_samples, which this test changes on resume.
     config = tiny_pass_config(total_samples=3 * 512, lr_final_fraction=1.0, time_budget_s=600.0)
@@ -167,6 +183,8 @@ def test_diagnose_compares_the_actor_with_both_planners(tiny_pass_run, tmp_path,
     # The planners search the simulator itself; 512 training states leave the actor far behind.
     assert kicks["planner (reward)"]["reward"] > kicks["actor"]["reward"]
     assert kicks["planner (success)"]["success"] > kicks["actor"]["success"]
+    assert kicks["actor"]["spin_radps"] == 0.0  # Pass-v0's config holds spin at zero
+    assert all(0.0 < k["speed_mps"] <= 34.0 + 1e-9 and 0.0 <= k["elevation_deg"] <= 90.0 for k in kicks.values())
     # Under no action error a kick is itself; the planner's optimum only loses under an error.
     jitter = doc["jitter"]["planner (reward)"]
     assert [r["std"] for r in jitter] == [0.0, 0.0025, 0.005, 0.01, 0.02]

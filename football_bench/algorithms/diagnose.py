@@ -27,7 +27,7 @@ from football_bench.algorithms.networks import Critic
 from football_bench.algorithms.train import validation_rngs
 from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation.contract import load_agent, task_spec
-from football_bench.tasks import get_task
+from football_bench.tasks import action_to_kick, get_task
 
 PLANNERS = {"planner (success)": "planner.py", "planner (reward)": "planner_reward.py"}
 LINE_POINTS = 11
@@ -56,6 +56,18 @@ def _run_config(run_dir: Path) -> IRRLConfig:
     return IRRLConfig.from_dict(saved, str(path))
 
 
+def _kick_shape(actions: np.ndarray) -> dict[str, float]:
+    """Mean take-off speed [m/s], elevation [deg] and spin [rad/s] of the kicks."""
+    vel, spin = action_to_kick(actions)
+    speed = np.linalg.norm(vel, axis=1)
+    elevation = np.degrees(np.arcsin(vel[:, 2] / np.maximum(speed, 1e-9)))
+    return {
+        "speed_mps": float(speed.mean()),
+        "elevation_deg": float(elevation.mean()),
+        "spin_radps": float(np.linalg.norm(spin, axis=1).mean()),
+    }
+
+
 def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: int = 0) -> dict[str, Any]:
     """The comparison described in the module docstring, as a JSON-ready dict."""
     run_dir = Path(run_dir)
@@ -79,6 +91,7 @@ def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: 
             "t_s_spm": float(outcome.t_s_spm.mean()),
             "critic_q": float(q.mean()),
             "states_below_90pct": int((outcome.success.mean(axis=1) < 0.9).sum()),
+            **_kick_shape(a),
         }
 
     kicks = {label: fly(a) for label, a in actions.items()}
@@ -108,12 +121,14 @@ def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: 
 def format_diagnosis(doc: dict[str, Any]) -> str:
     lines = [
         f"{doc['task']}: {doc['run']}, {doc['states']} validation states x {doc['flights_per_kick']} flights per kick",
-        f"{'kick':<20} {'success':>8} {'reward':>8} {'critic Q':>9} {'t_s [s/m]':>10} {'states < 90 %':>14}",
+        f"{'kick':<20} {'success':>8} {'reward':>8} {'critic Q':>9} {'t_s [s/m]':>10} {'states < 90 %':>14}"
+        f" {'speed [m/s]':>12} {'elevation':>10} {'spin [rad/s]':>13}",
     ]
     for label, k in doc["kicks"].items():
         lines.append(
             f"{label:<20} {100 * k['success']:7.1f}% {k['reward']:8.4f} {k['critic_q']:9.4f} "
-            f"{k['t_s_spm']:10.4f} {k['states_below_90pct']:14d}"
+            f"{k['t_s_spm']:10.4f} {k['states_below_90pct']:14d} {k['speed_mps']:12.1f} "
+            f"{k['elevation_deg']:9.1f}° {k['spin_radps']:13.1f}"
         )
     lines.append("line from the actor's kick (0) to the reward-maximizing planner's (1):")
     for p in doc["line"]:

@@ -56,6 +56,12 @@ class IRRLConfig(RunConfig):
     ``ball`` (only actions the task does not rescale to its speed and spin caps). With ``ball`` the
     explored actions are stored in the same canonical form: a noisy action past a cap is stored as the
     action of the kick it gives."""
+    spin_free_after_samples: int = 0
+    """The actor kicks without spin, and exploration adds none, for this many states (at or above
+    ``total_samples``: the whole run); then spin is free, starting from zero (the actor's spin outputs are
+    zero-initialized and held there). 0: spin from the start, as in the paper. With spin free, IRRL on
+    Pass-v0 ran to a fast, flat, full-spin optimum from every start we tried, some 20 points of success
+    below the spinless one (docs/results.md)."""
     warmup_samples: int = 2_048
     """States acted on uniformly at random before the actor takes over."""
     replay_size: int = 1_000_000
@@ -75,6 +81,10 @@ class IRRLConfig(RunConfig):
     def noise_std(self, samples: int) -> float:
         frac = min(samples / max(self.noise_decay_samples, 1), 1.0)
         return self.noise_start * (self.noise_end / self.noise_start) ** frac
+
+
+SPIN = slice(3, 6)
+"""The spin entries of the normalized action (SPEC §3)."""
 
 
 class Replay:
@@ -118,6 +128,10 @@ class IRRL:
         low, high = problem.obs_low, problem.obs_high
         self.actor = Actor(low, high, tuple(config.hidden), config.actor_head)
         self.critic = Critic(low, high, tuple(config.hidden))
+        if config.spin_free_after_samples > 0:
+            with torch.no_grad():
+                self.actor.net[-1].weight[SPIN].zero_()
+                self.actor.net[-1].bias[SPIN].zero_()
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
         self.target_actor = copy.deepcopy(self.actor) if config.target_networks else None
@@ -138,11 +152,14 @@ class IRRL:
         """Draw, act, fly K times, store, update. Returns the iteration's training statistics."""
         c = self.config
         states = self.problem.sample_states(self.rng_states, c.states_per_iteration)
+        spin_held = self.spin_held
         if self.samples < c.warmup_samples:
             actions = self.rng_noise.uniform(-1, 1, (len(states), 6)).astype(np.float32)
         else:
             noise = self.rng_noise.normal(0.0, c.noise_std(self.samples), (len(states), 6))
             actions = np.clip(self.act(states) + noise, -1.0, 1.0).astype(np.float32)
+        if spin_held:
+            actions[:, SPIN] = 0.0
         if c.actor_head == "ball":
             actions = kick_to_action(*action_to_kick(actions)).astype(np.float32)
         rewards, success = self.problem.score(states, actions, self.rng_flights, c.repeats)
@@ -156,13 +173,18 @@ class IRRL:
         for _ in range(c.critic_updates_per_iteration):
             critic_loss = self._critic_step()
             if self.critic_updates % c.actor_delay == 0:
-                actor_q = self._actor_step()
+                actor_q = self._actor_step(spin_held)
         return {
             "critic_loss": critic_loss,
             "actor_q": actor_q,
             "train_success": float(success.mean()),
             "train_reward": float(rewards.mean()),
         }
+
+    @property
+    def spin_held(self) -> bool:
+        """Whether the next iteration holds spin at zero (``spin_free_after_samples``)."""
+        return self.samples < self.config.spin_free_after_samples
 
     def _critic_step(self) -> float:
         s, a, r = self.replay.sample(self.rng_states, self.config.batch_size)
@@ -173,10 +195,13 @@ class IRRL:
         self.critic_updates += 1
         return loss.item()
 
-    def _actor_step(self) -> float:
+    def _actor_step(self, spin_held: bool) -> float:
         s, _, _ = self.replay.sample(self.rng_states, self.config.batch_size)
         critic = self.target_critic or self.critic
-        q = critic(s, self.actor(s)).mean()
+        action = self.actor(s)
+        if spin_held:
+            action = action * torch.tensor([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])  # no gradient reaches the spin outputs
+        q = critic(s, action).mean()
         self.actor_opt.zero_grad()
         (-q).backward()
         self.actor_opt.step()
