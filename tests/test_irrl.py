@@ -96,7 +96,7 @@ def test_ball_head_gives_every_kick_under_the_caps_once():
     v, w = action_to_kick(a)
     # No kick was rescaled to a cap: the action is the canonical one of its own kick.
     np.testing.assert_allclose(kick_to_action(v, w), a, atol=1e-5)
-    np.testing.assert_allclose(v[3], [0.0, 0.0, 17.0], atol=1e-6)  # raw 0: 17 m/s straight up, no spin
+    np.testing.assert_allclose(v[3], [0.0, 0.0, 34.0 / (1.0 + np.exp(2.0))], atol=1e-5)  # raw 0: a 4 m/s hop
     assert np.linalg.norm(v, axis=1).max() > 0.999 * 34.0 and np.linalg.norm(w, axis=1).max() > 0.999 * 62.8
     assert v[:, 2].min() >= 0.0
     with pytest.raises(ValueError, match="unknown actor head 'sphere'"):

@@ -15,7 +15,10 @@ The actor's head (no parameters of its own) is one of ``ACTOR_HEADS``:
 - ``ball``: maps onto the actions the task does not rescale, one action per kick: the spin
   triple radially squashed into the open unit ball, the velocity triple
   ``(a0, a1, (a2 + 1) / 2)`` into the open upper half ball. Every kick below the caps stays
-  reachable and the gradient never vanishes on a plateau of the cap.
+  reachable and the gradient never vanishes on a plateau of the cap. A zero output is a 4 m/s
+  hop straight up (``RISE_OFFSET``), not the cube's 17 m/s kick, which reaches the 12 m ceiling:
+  a kick that ends its flight fast is paid eq. 41's time term in full, and an actor whose first
+  steps follow that gradient ends on a plateau of full-speed lobs into the ceiling.
 """
 
 from __future__ import annotations
@@ -56,12 +59,15 @@ def _squash(raw: torch.Tensor) -> torch.Tensor:
     return raw * (torch.tanh(norm) / norm)
 
 
+RISE_OFFSET = -2.0
+"""Added to the ball head's vertical output: sigmoid(-2) = 0.12 of the 34 m/s cap at zero output."""
+
+
 def ball_head(raw: torch.Tensor) -> torch.Tensor:
     """Unbounded ``(..., 6)`` onto the actions whose kicks are below both caps (module docstring)."""
     horizontal = _squash(raw[..., 0:2])
-    rise = torch.sqrt((1.0 - (horizontal * horizontal).sum(-1, keepdim=True)).clamp_min(1e-12)) * torch.sigmoid(
-        raw[..., 2:3]
-    )
+    room = torch.sqrt((1.0 - (horizontal * horizontal).sum(-1, keepdim=True)).clamp_min(1e-12))
+    rise = room * torch.sigmoid(raw[..., 2:3] + RISE_OFFSET)
     return torch.cat([horizontal, 2.0 * rise - 1.0, _squash(raw[..., 3:6])], dim=-1)
 
 
