@@ -11,7 +11,7 @@ The actor's head (no parameters of its own) is one of ``ACTOR_HEADS``:
 - ``cube``: tanh on each entry, the whole action box. Where the velocity triple or the spin
   triple lies outside its unit ball the task scales the kick down to the cap (SPEC §3), so a
   whole region of actions gives the same kick, Q is flat there and grad_a Q cannot pull the
-  actor out: actors trained with this head end on the cap (full spin on every kick).
+  actor out once it is there.
 - ``ball``: maps onto the actions the task does not rescale, one action per kick: the spin
   triple radially squashed into the open unit ball, the velocity triple
   ``(a0, a1, (a2 + 1) / 2)`` into the open upper half ball. Every kick below the caps stays
