@@ -85,6 +85,9 @@ class IRRLConfig(RunConfig):
 
 SPIN = slice(3, 6)
 """The spin entries of the normalized action (SPEC §3)."""
+SPIN_OFF = torch.ones(6)
+SPIN_OFF[SPIN] = 0.0
+"""Multiplies a batch of actions to zero their spin entries."""
 
 
 class Replay:
@@ -200,7 +203,7 @@ class IRRL:
         critic = self.target_critic or self.critic
         action = self.actor(s)
         if spin_held:
-            action = action * torch.tensor([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])  # no gradient reaches the spin outputs
+            action = action * SPIN_OFF  # no gradient reaches the spin outputs
         q = critic(s, action).mean()
         self.actor_opt.zero_grad()
         (-q).backward()
