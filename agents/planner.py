@@ -1,15 +1,19 @@
 """Model-based ceiling: plans every state's kick on the simulator itself.
 
-Not a learning agent. For each state, a cross-entropy search over the 6-D action maximizes
-the success rate over freshly sampled physical parameters (plus a small share of the mean
-reward to break ties, which also prefers quicker flights). It tells how high Re and R_r can
+Not a learning agent. For each state, a multi-start cross-entropy search over the 6-D action
+maximizes the success rate over freshly sampled physical parameters (plus a small share of the
+mean reward to break ties, which also prefers quicker flights). It tells how high Re and R_r can
 go under the benchmark's uncertainty, and a trained agent is judged against it.
 
-Search: a first, wide iteration of 256 candidates (around the vacuum-ballistic heuristic's
-kick and, for Chip, two curled kicks past either edge of the wall, plus uniform ones), then
-11 iterations narrowing onto 64 candidates x 24 parameter draws (the same draws for every
-candidate of an iteration), 8 elites. Each state
-seeds its own generator from its observation, so the kick does not depend on the batch.
+Search, per state: a screen of 1,024 candidates x 8 parameter draws (the starting kicks, candidates
+around them and uniform ones); cross-entropy searches from the 3 best candidates that lie apart
+(2 iterations of 64 candidates x 8 draws, then 4 of 48 x 24, 8 elites; the same draws for every
+candidate of an iteration); the best of the 3 results over 96 fresh draws. The starting kicks:
+the vacuum-ballistic heuristic's and, for Chip, 16 kicks past either edge of the wall, curled
+back towards the goal by sidespin (elevation, speed and a topspin tilt of the spin axis on a
+grid). Chip's success landscape has several separate optima per state (over the wall, around
+either edge with more or less lift); a single search from one start settles in the nearest.
+Each state seeds its own generator from its observation, so the kick does not depend on the batch.
 """
 
 from __future__ import annotations
@@ -34,16 +38,26 @@ def _heuristic():
     return module
 
 
-SCHEDULE = [(256, 4)] + [(96, 8)] * 3 + [(64, 24)] * 7
-"""(candidates, parameter draws) per iteration: explore wide and cheap first, then refine."""
+SCREEN = (1024, 8)
+"""(candidates, parameter draws) of the first, wide screen."""
+RESTARTS = 3
+SEPARATION = 0.3
+"""Restarts begin from the best screened candidates at least this far apart (action units, L2)."""
+REFINE = [(64, 8)] * 2 + [(48, 24)] * 4
+"""(candidates, parameter draws) per cross-entropy iteration of each restart."""
+FINAL_DRAWS = 96
 ELITES = 8
-INIT_STD = np.array([0.15, 0.15, 0.15, 0.3, 0.3, 0.3])
+INIT_STD = np.array([0.1, 0.1, 0.1, 0.2, 0.2, 0.2])
+"""Spread of the screen's candidates around each start [action units]."""
+REFINE_STD = 0.5 * INIT_STD
 MIN_STD = 0.005
 CHUNK = 200
 CURL_EDGE_M = 3.6
-CURL_ELEVATION_DEG = 10.0
-CURL_SPEED_MPS = 25.0
-CURL_SPIN_RADPS = 50.0
+"""Curled kicks aim this far beside the wall's centre (its half-width is 3 m)."""
+CURL_SPIN_RADPS = 62.0
+CURLS = [(el, speed, tilt) for el in (10.0, 20.0) for speed in (25.0, 28.0) for tilt in (0.0, 30.0)]
+"""Curled starting kicks per side: (elevation [deg], speed [m/s], tilt of the spin axis from the vertical
+towards topspin [deg])."""
 
 
 class Agent:
@@ -69,26 +83,34 @@ class Agent:
             np.random.default_rng(int.from_bytes(hashlib.sha256(row.tobytes()).digest()[:8], "little"))
             for row in obs.astype(np.float32)
         ]
-        starts = self._starts(obs)
-        mean, std = starts[:, 0], np.tile(INIT_STD, (n, 1))
-        for it, (population, draws) in enumerate(SCHEDULE):
-            noise = np.stack([g.normal(size=(population, 6)) for g in rngs])
-            if it == 0:
-                # Around each start, plus uniform candidates over the whole action space.
-                k = population // 2 // starts.shape[1]
-                around = np.repeat(starts, k, axis=1) + INIT_STD * noise[:, : k * starts.shape[1]]
-                uniform = np.stack([g.uniform(-1, 1, (population - around.shape[1], 6)) for g in rngs])
-                cand = np.concatenate([around, uniform], axis=1)
-                cand[:, : starts.shape[1]] = starts
-            else:
-                cand = mean[:, None] + std[:, None] * noise
-                cand[:, 0] = mean  # the current mean races too
-            cand = np.clip(cand, -1, 1)
-            score = self._score(obs, cand, [FlightParams.sample(g, draws) for g in rngs])
+        screened, score = self._screen(obs, rngs)
+        mean = np.stack([_apart(c, s) for c, s in zip(screened, score, strict=True)]).reshape(n * RESTARTS, 6)
+        std = np.tile(REFINE_STD, (len(mean), 1))
+        rows = np.repeat(obs, RESTARTS, axis=0)
+        row_rngs = [child for g in rngs for child in g.spawn(RESTARTS)]
+        for population, draws in REFINE:
+            noise = np.stack([g.normal(size=(population, 6)) for g in row_rngs])
+            cand = np.clip(mean[:, None] + std[:, None] * noise, -1, 1)
+            cand[:, 0] = mean  # the current mean races too
+            score = self._score(rows, cand, [FlightParams.sample(g, draws) for g in row_rngs])
             elite = np.take_along_axis(cand, np.argsort(-score, axis=1)[:, :ELITES, None], axis=1)
             mean = elite.mean(axis=1)
             std = np.maximum(elite.std(axis=1), MIN_STD)
-        return mean
+        finals = mean.reshape(n, RESTARTS, 6)
+        score = self._score(obs, finals, [FlightParams.sample(g, FINAL_DRAWS) for g in rngs])
+        return finals[np.arange(n), np.argmax(score, axis=1)]
+
+    def _screen(self, obs: np.ndarray, rngs: list[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
+        """The starts, candidates around them and uniform ones over the whole action space, scored."""
+        starts = self._starts(obs)
+        population, draws = SCREEN
+        k = population // 2 // starts.shape[1]
+        noise = np.stack([g.normal(size=(k * starts.shape[1], 6)) for g in rngs])
+        around = np.repeat(starts, k, axis=1) + INIT_STD * noise
+        uniform = np.stack([g.uniform(-1, 1, (population - around.shape[1], 6)) for g in rngs])
+        cand = np.clip(np.concatenate([around, uniform], axis=1), -1, 1)
+        cand[:, : starts.shape[1]] = starts
+        return cand, self._score(obs, cand, [FlightParams.sample(g, draws) for g in rngs])
 
     def _score(self, obs: np.ndarray, cand: np.ndarray, params: list[FlightParams]) -> np.ndarray:
         """Success rate (+ a share of the mean reward) of every candidate over the state's draws.
@@ -108,18 +130,32 @@ class Agent:
         return self.success_weight * outcome.success.mean(axis=2) + self.reward_weight * outcome.reward.mean(axis=2)
 
     def _starts(self, obs: np.ndarray) -> np.ndarray:
-        """Initial kicks: the straight vacuum-ballistic one and, for Chip, a kick past either edge
-        of the wall with sidespin that curls it back towards the goal."""
+        """Initial kicks: the straight vacuum-ballistic one and, for Chip, the grid of kicks past either
+        edge of the wall with sidespin that curls them back towards the goal."""
         vel = self.straight(obs)
         starts = [kick_to_action(vel, np.zeros_like(vel))]
         if self.task.name == "chip":
             for side in (-1.0, 1.0):
                 edge = np.column_stack([obs[:, 4] + side * CURL_EDGE_M, obs[:, 5]]) - obs[:, 0:2]
                 heading = edge / np.linalg.norm(edge, axis=1, keepdims=True)
-                el = np.radians(CURL_ELEVATION_DEG)
-                v = np.column_stack(
-                    [CURL_SPEED_MPS * np.cos(el) * heading, np.full(len(obs), CURL_SPEED_MPS * np.sin(el))]
-                )
-                w = np.column_stack([np.zeros((len(obs), 2)), np.full(len(obs), side * CURL_SPIN_RADPS)])
-                starts.append(kick_to_action(v, w))
+                topspin_axis = np.column_stack([-heading[:, 1], heading[:, 0], np.zeros(len(obs))])
+                for elevation_deg, speed_mps, tilt_deg in CURLS:
+                    el, tilt = np.radians(elevation_deg), np.radians(tilt_deg)
+                    v = speed_mps * np.column_stack([np.cos(el) * heading, np.full(len(obs), np.sin(el))])
+                    w = CURL_SPIN_RADPS * (np.sin(tilt) * topspin_axis + [0.0, 0.0, side * np.cos(tilt)])
+                    starts.append(kick_to_action(v, w))
         return np.stack(starts, axis=1)
+
+
+def _apart(cand: np.ndarray, score: np.ndarray) -> np.ndarray:
+    """The ``RESTARTS`` best candidates each at least ``SEPARATION`` from the better ones (the next best
+    fill in when too few are)."""
+    order = np.argsort(-score)
+    chosen: list[int] = []
+    for i in order:
+        if all(np.linalg.norm(cand[i] - cand[j]) > SEPARATION for j in chosen):
+            chosen.append(i)
+            if len(chosen) == RESTARTS:
+                return cand[chosen]
+    rest = [i for i in order if i not in chosen]
+    return cand[chosen + rest[: RESTARTS - len(chosen)]]
