@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from football_bench.constants import AGENTS_DIR
@@ -27,3 +28,22 @@ def test_trained_agent_follows_the_contract_on_its_task_only(path):
     other = "chip" if task == "pass" else "pass"
     with pytest.raises(AgentError, match=f"trained on '{task}', not '{other}'"):
         load_agent(path, task_spec(get_task(other)))
+
+
+def test_planner_curls_a_kick_past_the_wall_and_plans_each_state_alone():
+    """Two Chip-v0 states that must be passed beside the wall (dr = 1 and 3), where the straight
+    heuristic kick is stopped by the wall: the planner's curled kicks score, and a state's kick is
+    the same whether it is planned alone or in a batch."""
+    task = get_task("chip")
+    spec = task_spec(task)
+    states = np.array(
+        [[14.337, -24.834, 0.0, 1.0, 9.407, -16.293, 1.2], [-17.695, -21.591, 0.0, 3.0, -10.832, -13.218, 1.2]]
+    )
+    planner = load_agent(AGENTS_DIR / "planner.py", spec).agent
+    kicks = planner.act(states)
+    np.testing.assert_array_equal(planner.act(states[1:]), kicks[1:])
+    heuristic = load_agent(AGENTS_DIR / "heuristic.py", spec).agent.act(states)
+    rng = np.random.default_rng(0)
+    planned = task.fly(states, kicks, rng, 200)[0].success.mean(axis=1)
+    straight = task.fly(states, heuristic, rng, 200)[0].success.mean(axis=1)
+    assert np.all(planned > 0.8) and np.all(straight < 0.1), (planned, straight)
