@@ -67,6 +67,10 @@ figures are not results). full: the paper's budget of 300k training states per r
 15-minute training budget of the IRRL issue."""
 
 
+VARIANT_FLAGS = {"": [], "k1": ["--k", "1"], "target": ["--target-networks"]}
+"""``train`` flags of each variant of a reproduced algorithm (``irrl-k1``: ``irrl`` with ``--k 1``)."""
+
+
 @dataclass(frozen=True)
 class Run:
     algorithm: str
@@ -85,11 +89,7 @@ class Run:
         cmd += ["--eval-every", str(budget.eval_every_samples), "--validation-states", str(budget.n_validation_states)]
         if budget.hidden:
             cmd += ["--hidden", *map(str, budget.hidden)]
-        if variant == "k1":
-            cmd += ["--k", "1"]
-        if variant == "target":
-            cmd += ["--target-networks"]
-        return cmd + (["--resume"] if resume else [])
+        return cmd + VARIANT_FLAGS[variant] + (["--resume"] if resume else [])
 
 
 def plan(budget: Budget, algorithms: tuple[str, ...], tasks: tuple[str, ...]) -> list[Run]:
