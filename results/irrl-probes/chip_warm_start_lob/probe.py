@@ -4,9 +4,11 @@ kicks that the planner uses, if its actor starts there?
 The actor is first fitted (MSE, 3,000 Adam steps) to a hand-made kick: side states (dr 1, 3) a 22 m/s
 curl at 26 degrees, aimed 21 degrees off the line to the goal centre towards the required side, with
 full sidespin; dr 2 the heuristic's lob. Then IRRL (Chip-v0's config, seed 0, no uniform warm-up)
-trains from it for 300k states. Prints validation Re every 20k states.
+trains from it for 300k states; with FROZEN_STATES the actor is held for that many states first, so
+that the critic learns the prior's neighbourhood before the actor follows it. Prints validation Re
+every 20k states.
 
-    python results/irrl-probes/chip_warm_start_lob/probe.py NOISE_START OUT_DIR
+    python results/irrl-probes/chip_warm_start_lob/probe.py NOISE_START OUT_DIR [SEED [FROZEN_STATES]]
 """
 
 import importlib.util
@@ -39,7 +41,7 @@ def lob_prior(s: np.ndarray, speed: float = 22.0, el: float = 26.0, az_off: floa
     return np.where((s[:, 3] == 2)[:, None], kick_to_action(vel, np.zeros_like(vel)), kick_to_action(v, w))
 
 
-def main(noise_start: float, out: Path, seed: int = 0) -> None:
+def main(noise_start: float, out: Path, seed: int = 0, frozen_states: int = 0) -> None:
     torch.set_num_threads(1)
     config = IRRLConfig.for_task("chip", warmup_samples=0, noise_start=noise_start, seed=seed)
     problem = TaskProblem("chip")
@@ -52,6 +54,8 @@ def main(noise_start: float, out: Path, seed: int = 0) -> None:
         opt.zero_grad()
         loss.backward()
         opt.step()
+    actor_step = learner._actor_step
+    learner._actor_step = lambda held: actor_step(held) if learner.samples >= frozen_states else 0.0
     rows, start = [], time.perf_counter()
     val = validate(learner.act, problem, config.n_validation_states, config.validation_seed)
     print(f"fitted to the prior: BC loss {loss.item():.4f}, validation Re {val[0]:.3f}")
@@ -72,4 +76,5 @@ def main(noise_start: float, out: Path, seed: int = 0) -> None:
 
 if __name__ == "__main__":
     sys.stdout.reconfigure(line_buffering=True)
-    main(float(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3]) if len(sys.argv) > 3 else 0)
+    args = sys.argv[1:]
+    main(float(args[0]), Path(args[1]), *(int(a) for a in args[2:4]))
