@@ -9,10 +9,14 @@ that the critic learns the prior's neighbourhood before the actor follows it. Pr
 every 20k states.
 
     python results/irrl-probes/chip_warm_start_lob/probe.py NOISE_START OUT_DIR [SEED [FROZEN_STATES]]
+
+With the environment variable PRIOR=heuristic the actor is fitted to the heuristic agent's kicks
+(agents/heuristic.py: no spin, side kicks straight past the edge at 15 degrees) instead.
 """
 
 import importlib.util
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -38,7 +42,10 @@ def lob_prior(s: np.ndarray, speed: float = 22.0, el: float = 26.0, az_off: floa
     v = speed * np.c_[np.cos(e) * np.cos(az), np.cos(e) * np.sin(az), np.full(len(s), np.sin(e))]
     w = np.c_[np.zeros(len(s)), np.zeros(len(s)), -m * 62.0]
     vel = heuristic.chip_kicks(s)
-    return np.where((s[:, 3] == 2)[:, None], kick_to_action(vel, np.zeros_like(vel)), kick_to_action(v, w))
+    straight = kick_to_action(vel, np.zeros_like(vel))
+    if os.environ.get("PRIOR") == "heuristic":
+        return straight
+    return np.where((s[:, 3] == 2)[:, None], straight, kick_to_action(v, w))
 
 
 def main(noise_start: float, out: Path, seed: int = 0, frozen_states: int = 0) -> None:
