@@ -3,7 +3,7 @@ kicks that the planner uses, if its actor starts there?
 
 The actor is first fitted (MSE, 3,000 Adam steps) to a hand-made kick: side states (dr 1, 3) a 22 m/s
 curl at 26 degrees, aimed 21 degrees off the line to the goal centre towards the required side, with
-full sidespin; dr 2 the heuristic's lob. Then IRRL (Chip-v0's config, seed 0, no uniform warm-up)
+full sidespin; dr 2 the heuristic's lob. Then IRRL (Chip-v0's config, SEED 0 unless given, no uniform warm-up)
 trains from it for 300k states; with FROZEN_STATES the actor is held for that many states first, so
 that the critic learns the prior's neighbourhood before the actor follows it. Prints validation Re
 every 20k states.
