@@ -11,8 +11,10 @@ around them and uniform ones); cross-entropy searches from the 3 best candidates
 candidate of an iteration); the best of the 3 results over 96 fresh draws. The starting kicks:
 the vacuum-ballistic heuristic's and, for Chip, 16 kicks past either edge of the wall, curled
 back towards the goal by sidespin (elevation, speed and a topspin tilt of the spin axis on a
-grid). Chip's success landscape has several separate optima per state (over the wall, around
-either edge with more or less lift); a single search from one start settles in the nearest.
+grid) and 8 slow curled lobs to either side, over the wall's corner (steeper and slower: a trained
+agent found this family, the edge curls missed it). Chip's success landscape has several separate
+optima per state (over the wall, around either edge with more or less lift); a single search from
+one start settles in the nearest.
 Each state seeds its own generator from its observation, so the kick does not depend on the batch.
 """
 
@@ -58,6 +60,9 @@ CURL_SPIN_RADPS = 62.0
 CURLS = [(el, speed, tilt) for el in (10.0, 20.0) for speed in (25.0, 28.0) for tilt in (0.0, 30.0)]
 """Curled starting kicks per side: (elevation [deg], speed [m/s], tilt of the spin axis from the vertical
 towards topspin [deg])."""
+LOBS = [(el, speed, off) for el in (25.0, 35.0) for speed in (19.0, 23.0) for off in (20.0, 26.0)]
+"""Slow curled lobs per side, over the wall's corner and back: (elevation [deg], speed [m/s], azimuth off
+the line to the goal centre [deg]), with full sidespin about the vertical."""
 
 
 class Agent:
@@ -135,6 +140,7 @@ class Agent:
         vel = self.straight(obs)
         starts = [kick_to_action(vel, np.zeros_like(vel))]
         if self.task.name == "chip":
+            goal_az = np.arctan2(-obs[:, 1], -obs[:, 0])
             for side in (-1.0, 1.0):
                 edge = np.column_stack([obs[:, 4] + side * CURL_EDGE_M, obs[:, 5]]) - obs[:, 0:2]
                 heading = edge / np.linalg.norm(edge, axis=1, keepdims=True)
@@ -143,6 +149,14 @@ class Agent:
                     el, tilt = np.radians(elevation_deg), np.radians(tilt_deg)
                     v = speed_mps * np.column_stack([np.cos(el) * heading, np.full(len(obs), np.sin(el))])
                     w = CURL_SPIN_RADPS * (np.sin(tilt) * topspin_axis + [0.0, 0.0, side * np.cos(tilt)])
+                    starts.append(kick_to_action(v, w))
+                for elevation_deg, speed_mps, off_deg in LOBS:
+                    az, el = goal_az + side * np.radians(off_deg), np.radians(elevation_deg)
+                    v = speed_mps * np.column_stack(
+                        [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.full(len(obs), np.sin(el))]
+                    )
+                    w = np.zeros_like(v)
+                    w[:, 2] = -side * CURL_SPIN_RADPS
                     starts.append(kick_to_action(v, w))
         return np.stack(starts, axis=1)
 

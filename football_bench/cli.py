@@ -270,7 +270,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("algorithm", choices=TRAINABLE)
     tr.add_argument("--task", choices=TASK_CHOICES, required=True)
-    tr.add_argument("--setting", choices=["fast", "paper"], default="fast", help="IRRL's config (default fast)")
+    tr.add_argument(
+        "--setting",
+        choices=["fast", "paper", "scratch"],
+        default="fast",
+        help="IRRL's config (default fast; scratch: Chip-v0's fast setting without its start agent)",
+    )
     tr.add_argument("--config", type=Path, help="a TOML config instead of the default one")
     tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>[-<setting>]-seed<seed>)")
     tr.add_argument("--seed", type=int)

@@ -62,13 +62,15 @@ BUDGETS = {
     "smoke": Budget("smoke", 3_072, 60.0, 1_024, 200, hidden=(64, 64)),
     "full": Budget("full", 300_000, 900.0, 10_000, 1_000),
 }
-"""smoke: a few minutes for all 42 runs with small networks, to show the machinery works (its
+"""smoke: a few minutes for all 45 runs with small networks, to show the machinery works (its
 figures are not results). full: the paper's budget of 300k training states per run (Table 5), with the
 15-minute training budget of the IRRL issue."""
 
 
-VARIANT_FLAGS = {"": [], "k1": ["--k", "1"], "target": ["--target-networks"]}
+VARIANT_FLAGS = {"": [], "scratch": ["--setting", "scratch"], "k1": ["--k", "1"], "target": ["--target-networks"]}
 """``train`` flags of each variant of a reproduced algorithm (``irrl-k1``: ``irrl`` with ``--k 1``)."""
+VARIANT_TASKS = {"scratch": ("chip",)}
+"""The tasks a variant exists for, where not all (Pass-v0's IRRL starts at random already)."""
 
 
 @dataclass(frozen=True)
@@ -94,7 +96,13 @@ class Run:
 
 def plan(budget: Budget, algorithms: tuple[str, ...], tasks: tuple[str, ...]) -> list[Run]:
     """Seed-major order: the first seed of everything finishes first."""
-    return [Run(a, t, s) for s in budget.seeds for t in tasks for a in algorithms]
+    return [
+        Run(a, t, s)
+        for s in budget.seeds
+        for t in tasks
+        for a in algorithms
+        if t in VARIANT_TASKS.get(a.partition("-")[2], TASKS)
+    ]
 
 
 def _trained(run_dir: Path) -> bool:

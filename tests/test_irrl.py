@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import copy
 import csv
 import dataclasses
+import hashlib
 import json
 import shutil
 
@@ -14,9 +16,11 @@ import torch
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
 from football_bench.algorithms.networks import Actor, ball_head
 from football_bench.algorithms.problem import TaskProblem
-from football_bench.algorithms.train import train_irrl
+from football_bench.algorithms.train import train_irrl, validate
 from football_bench.cli import main
-from football_bench.tasks import action_to_kick, kick_to_action
+from football_bench.constants import AGENTS_DIR
+from football_bench.evaluation.contract import load_agent, task_spec
+from football_bench.tasks import action_to_kick, get_task, kick_to_action
 
 
 class NoisyTarget:
@@ -154,12 +158,74 @@ def test_train_run_resumes_to_the_same_curve(tmp_path):
 
 
 def test_config_files_are_complete_and_typed():
-    for task in ("pass", "chip"):
-        for setting in ("fast", "paper"):
-            config = IRRLConfig.for_task(task, setting)
-            assert config.task == task and config.setting == setting
-    with pytest.raises(ValueError, match="no IRRL config"):
+    for task, setting in [
+        ("pass", "fast"),
+        ("pass", "paper"),
+        ("chip", "fast"),
+        ("chip", "paper"),
+        ("chip", "scratch"),
+    ]:
+        config = IRRLConfig.for_task(task, setting)
+        assert config.task == task and config.setting == setting
+    with pytest.raises(
+        ValueError, match=r"no IRRL config irrl_pass_turbo\.toml; the settings of 'pass': fast, paper\.$"
+    ):
         IRRLConfig.for_task("pass", "turbo")
+    # Chip-v0's default and its scratch setting differ in the start alone.
+    fast, scratch = (dataclasses.asdict(IRRLConfig.for_task("chip", s)) for s in ("fast", "scratch"))
+    differ = {k for k in fast if fast[k] != scratch[k]}
+    assert differ == {"setting", "start_agent", "actor_hold_samples", "noise_start", "warmup_samples"}
+
+
+def tiny_chip_config(**kw) -> IRRLConfig:
+    """Chip-v0's default config (started from agents/curl.py) cut down to seconds."""
+    base = dict(critic_updates_per_iteration=4, eval_every_samples=512, n_validation_states=200, hidden=[64, 64])
+    return IRRLConfig.for_task("chip", **{**base, "start_fit_steps": 400, **kw})
+
+
+def test_the_actor_starts_from_an_agent_and_is_held_while_the_critic_learns(tmp_path):
+    config = tiny_chip_config(actor_hold_samples=768, target_networks=True)
+    learner = IRRL(config, TaskProblem("chip"))
+    states = learner.problem.sample_states(np.random.default_rng(8), 500)
+    curl = load_agent(AGENTS_DIR / "curl.py", task_spec(learner.problem.task)).agent.act(states)
+    error = lambda: np.abs(learner.act(states) - curl).mean()  # noqa: E731 (the target actor acts)
+    before = error()
+    learner.fit_actor(load_agent(AGENTS_DIR / "curl.py", task_spec(learner.problem.task)).agent.act)
+    assert before > 0.2 and error() < 0.05, (before, error())
+    fitted = copy.deepcopy(learner.actor.state_dict())
+    critic = copy.deepcopy(learner.critic.state_dict())
+    target_critic = copy.deepcopy(learner.target_critic.state_dict())
+
+    def same(a, b, atol=0.0):
+        return all(torch.allclose(a[k], b[k], rtol=0.0, atol=atol) for k in a)
+
+    learner.iteration()
+    learner.iteration()  # 512 states in the memory: held through both iterations' updates
+    # Polyak averaging of equal weights leaves them equal up to rounding.
+    assert same(learner.actor.state_dict(), fitted) and same(learner.target_actor.state_dict(), fitted, 1e-6)
+    assert not same(learner.critic.state_dict(), critic)
+    assert not same(learner.target_critic.state_dict(), target_critic)  # the target critic follows
+    learner.iteration()  # 768: the actor follows the critic from here on
+    assert not same(learner.actor.state_dict(), fitted)
+
+
+def test_a_run_records_its_start_agent_and_refuses_a_missing_one(tmp_path):
+    summary = train_irrl(tiny_chip_config(total_samples=512), tmp_path / "run", progress=False)
+    start = json.loads((tmp_path / "run" / "start_agent.json").read_text())
+    assert start["file"] == "agents/curl.py"
+    assert start["sha256"] == hashlib.sha256((AGENTS_DIR / "curl.py").read_bytes()).hexdigest()
+    curl = evaluate_val(load_agent(AGENTS_DIR / "curl.py", task_spec(get_task("chip"))).agent.act)
+    with open(tmp_path / "run" / "curve.csv") as f:
+        first = next(csv.DictReader(f))
+    # The first validation point is the fitted actor's: it scores as the curl agent does, not as a random actor.
+    assert start["fit_mse"] < 0.01 and curl > 0.05 and float(first["val_re"]) > 0.05
+    assert summary["samples"] == 512
+    with pytest.raises(ValueError, match=r"start_agent 'agents/nope\.py': no such agent file"):
+        train_irrl(tiny_chip_config(start_agent="agents/nope.py"), tmp_path / "nope", progress=False)
+
+
+def evaluate_val(act) -> float:
+    return validate(act, TaskProblem("chip"), 200, tiny_chip_config().validation_seed)[0]
 
 
 @pytest.fixture(scope="module")

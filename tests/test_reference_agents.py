@@ -8,7 +8,7 @@ import pytest
 from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation import AgentError, load_agent, task_spec
 from football_bench.evaluation.validate import validate_agent
-from football_bench.tasks import get_task
+from football_bench.tasks import action_to_kick, get_task
 
 TRAINED = sorted(p for task in ("pass", "chip") for p in AGENTS_DIR.glob(f"*_{task}.py"))
 """The trained reference agents, ``<algorithm>_<task>.py``."""
@@ -47,3 +47,28 @@ def test_planner_curls_a_kick_past_the_wall_and_plans_each_state_alone():
     planned = task.fly(states, kicks, rng, 200)[0].success.mean(axis=1)
     straight = task.fly(states, heuristic, rng, 200)[0].success.mean(axis=1)
     assert np.all(planned > 0.8) and np.all(straight < 0.1), (planned, straight)
+
+
+def test_curl_agent_curls_side_kicks_back_towards_the_goal_on_chip_only():
+    """Beside the wall the curl agent lifts the ball at 26 degrees, aimed off the goal line towards the
+    required side, with the full sidespin that turns it back: on a test-like side state (dr = 3, x = -12.5 m)
+    it scores where the straight heuristic kick does not; over the wall (dr = 2) it is the heuristic's lob."""
+    task = get_task("chip")
+    spec = task_spec(task)
+    states = np.array(
+        [[-12.487, -21.075, 0.0, 3.0, -7.604, -12.834, 1.2], [-12.487, -21.075, 0.0, 2.0, -7.604, -12.834, 1.2]]
+    )
+    kicks = load_agent(AGENTS_DIR / "curl.py", spec).agent.act(states)
+    heuristic = load_agent(AGENTS_DIR / "heuristic.py", spec).agent.act(states)
+    np.testing.assert_array_equal(kicks[1], heuristic[1])
+    v, w = action_to_kick(kicks[:1].astype(np.float64))
+    assert np.degrees(np.arcsin(v[0, 2] / np.linalg.norm(v[0]))) == pytest.approx(26.0, abs=0.01)
+    off = np.degrees(np.arctan2(v[0, 1], v[0, 0]) - np.arctan2(21.075, 12.487))
+    assert off == pytest.approx(-21.0, abs=0.01)  # dr = 3: aimed to the right of the goal centre (seen from the ball)
+    assert w[0, 2] == pytest.approx(62.8, abs=0.01)  # turning left, back towards the goal
+    rng = np.random.default_rng(0)
+    curled = task.fly(states[:1], kicks[:1], rng, 200)[0].success.mean()
+    straight = task.fly(states[:1], heuristic[:1], rng, 200)[0].success.mean()
+    assert curled > 0.5 and straight < 0.1, (curled, straight)
+    with pytest.raises(AgentError, match="kicks Chip-v0 only, not Pass-v0"):
+        load_agent(AGENTS_DIR / "curl.py", task_spec(get_task("pass")))

@@ -29,16 +29,18 @@ def test_report_replaces_only_its_block(tmp_path):
 
 
 def test_smoke_reproduction_end_to_end(tmp_path, capsys):
-    """The CI run of ``reproduce --budget smoke``: 7 algorithms x 2 tasks x 3 seeds, tables and plots."""
+    """The CI run of ``reproduce --budget smoke``: 7 algorithms x 2 tasks and irrl-scratch on Chip-v0, x 3 seeds,
+    tables and plots."""
     out = tmp_path / "smoke"
     assert main(["reproduce", "--budget", "smoke", "--jobs", "2", "--out", str(out)]) == 0
     report = (out / "results.md").read_text()
     assert "SMOKE BUDGET: these figures are not results" in report
-    assert "42 of 42 runs finished." in report
+    assert "45 of 45 runs finished." in report
     for task in ("Pass-v0", "Chip-v0"):
         section = report.split(f"### {task}")[1].split("###")[0]
         for algorithm in ALGORITHMS:
-            assert f"| **{algorithm}** | 3 |" in section, (task, algorithm)
+            present = algorithm != "irrl-scratch" or task == "Chip-v0"  # Pass-v0's IRRL starts at random already
+            assert (f"| **{algorithm}** | 3 |" in section) == present, (task, algorithm)
         assert "paper: irrl" in section and "model-based ceiling" in section
         image = iio.imread(out / f"reproduce_smoke_{task.split('-')[0].lower()}.png")
         assert image.shape[0] > 300 and image.std() > 0
@@ -49,7 +51,7 @@ def test_smoke_reproduction_end_to_end(tmp_path, capsys):
     stamp = (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns
     capsys.readouterr()
     assert main(["reproduce", "--budget", "smoke", "--out", str(out)]) == 0
-    assert "42 of 42 runs already trained; 0 to go" in capsys.readouterr().out
+    assert "45 of 45 runs already trained; 0 to go" in capsys.readouterr().out
     assert (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns == stamp
     assert (out / "results.md").read_text() == report
     # a second reproduction into the same folder is refused while one trains there

@@ -7,6 +7,6 @@ BASELINES = ("ddpg", "ppo", "td3", "sac")
 """The Stable-Baselines3 learners of ``baselines.py``."""
 TRAINABLE = ("irrl", *BASELINES)
 """What ``football-bench train`` trains."""
-REPRODUCED = ("irrl", "irrl-k1", "irrl-target", "ddpg", "td3", "sac", "ppo")
+REPRODUCED = ("irrl", "irrl-scratch", "irrl-k1", "irrl-target", "ddpg", "td3", "sac", "ppo")
 """What ``football-bench reproduce`` compares, in table order (the paper's ablations: ``irrl-k1``, IRRL with
-K = 1; ``irrl-target``, IRRL with target networks)."""
+K = 1; ``irrl-target``, IRRL with target networks; ``irrl-scratch``, Chip-v0's IRRL without its start agent)."""

@@ -11,6 +11,7 @@ bootstrapping, hence no need for target networks.
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -30,7 +31,8 @@ class IRRLConfig(RunConfig):
     KIND: ClassVar[str] = "IRRL"
 
     setting: str = "fast"
-    """A label: ``fast`` (many states per iteration) or ``paper`` (one state per step, Table 4)."""
+    """A label: ``fast`` (many states per iteration), ``paper`` (one state per step, Table 4) or ``scratch``
+    (Chip-v0's fast setting without its start agent)."""
     repeats: int = 3
     """K: flights per (state, action), averaged into the critic's target. 1 is the no-averaging ablation."""
     states_per_iteration: int = 256
@@ -64,6 +66,16 @@ class IRRLConfig(RunConfig):
     below the spinless one (docs/results.md)."""
     warmup_samples: int = 2_048
     """States acted on uniformly at random before the actor takes over."""
+    start_agent: str = ""
+    """Not in the paper: an agent file (the submission contract) whose kicks the actor is fitted to, by
+    MSE on freshly drawn states, before training; relative to the working directory or, failing that, the
+    repository. "" starts from the random initialization, as the paper does."""
+    start_fit_steps: int = 3_000
+    start_fit_lr: float = 1e-3
+    """Adam steps (of ``batch_size`` states each) and learning rate of that fit."""
+    actor_hold_samples: int = 0
+    """Not in the paper: the actor is not updated until this many states are in the replay memory, so
+    that the critic first learns the neighbourhood of the actor's start (the target networks still follow)."""
     replay_size: int = 1_000_000
     target_networks: bool = False
     """Ablation: act with, and train the actor against, Polyak-averaged copies of actor and critic."""
@@ -75,7 +87,10 @@ class IRRLConfig(RunConfig):
         suffix = "" if setting == "fast" else f"_{setting}"
         path = CONFIG_DIR / f"irrl_{task}{suffix}.toml"
         if not path.is_file():
-            raise ValueError(f"no IRRL config {path.name}; settings: fast, paper.")
+            settings = sorted(
+                p.stem.removeprefix(f"irrl_{task}").lstrip("_") or "fast" for p in CONFIG_DIR.glob(f"irrl_{task}*.toml")
+            )
+            raise ValueError(f"no IRRL config {path.name}; the settings of {task!r}: {', '.join(settings)}.")
         return cls.from_toml(path, **overrides)
 
     def noise_std(self, samples: int) -> float:
@@ -140,8 +155,8 @@ class IRRL:
         self.target_actor = copy.deepcopy(self.actor) if config.target_networks else None
         self.target_critic = copy.deepcopy(self.critic) if config.target_networks else None
         self.replay = Replay(len(low), 6, config.replay_size)
-        streams = np.random.SeedSequence(config.seed).spawn(3)
-        self.rng_states, self.rng_noise, self.rng_flights = (np.random.default_rng(s) for s in streams)
+        streams = np.random.SeedSequence(config.seed).spawn(4)
+        self.rng_states, self.rng_noise, self.rng_flights, self.rng_start = (np.random.default_rng(s) for s in streams)
         self.samples = 0
         self.critic_updates = 0
 
@@ -150,6 +165,27 @@ class IRRL:
         actor = self.target_actor or self.actor
         with torch.no_grad():
             return actor(torch.as_tensor(states, dtype=torch.float32)).numpy()
+
+    def fit_actor(self, act: Callable[[np.ndarray], np.ndarray]) -> float:
+        """Fit the actor (and any target actor) to the kicks ``act`` gives (``start_agent``); returns the last
+        minibatch's MSE. The kicks are stored in canonical form as the explored ones are (``actor_head``)."""
+        c = self.config
+        opt = torch.optim.Adam(self.actor.parameters(), lr=c.start_fit_lr)
+        loss = torch.zeros(())
+        for _ in range(c.start_fit_steps):
+            states = self.problem.sample_states(self.rng_start, c.batch_size)
+            kicks = np.asarray(act(states.astype(np.float32)), dtype=np.float64)
+            if c.actor_head == "ball":
+                kicks = kick_to_action(*action_to_kick(kicks))
+            loss = torch.nn.functional.mse_loss(
+                self.actor(torch.as_tensor(states, dtype=torch.float32)), torch.as_tensor(kicks, dtype=torch.float32)
+            )
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        if self.target_actor is not None:
+            self.target_actor.load_state_dict(self.actor.state_dict())
+        return loss.item()
 
     def iteration(self) -> dict[str, float]:
         """Draw, act, fly K times, store, update. Returns the iteration's training statistics."""
@@ -176,7 +212,11 @@ class IRRL:
         for _ in range(c.critic_updates_per_iteration):
             critic_loss = self._critic_step()
             if self.critic_updates % c.actor_delay == 0:
-                actor_q = self._actor_step(spin_held)
+                if self.samples >= c.actor_hold_samples:
+                    actor_q = self._actor_step(spin_held)
+                if self.target_actor is not None:
+                    self._polyak(self.actor, self.target_actor)
+                    self._polyak(self.critic, self.target_critic)
         return {
             "critic_loss": critic_loss,
             "actor_q": actor_q,
@@ -208,9 +248,6 @@ class IRRL:
         self.actor_opt.zero_grad()
         (-q).backward()
         self.actor_opt.step()
-        if self.target_actor is not None:
-            self._polyak(self.actor, self.target_actor)
-            self._polyak(self.critic, self.target_critic)
         return q.item()
 
     def _polyak(self, online: torch.nn.Module, target: torch.nn.Module) -> None:
@@ -227,7 +264,7 @@ class IRRL:
             "target_actor": self.target_actor.state_dict() if self.target_actor else None,
             "target_critic": self.target_critic.state_dict() if self.target_critic else None,
             "replay": self.replay.state_dict(),
-            "rngs": [g.bit_generator.state for g in (self.rng_states, self.rng_noise, self.rng_flights)],
+            "rngs": [g.bit_generator.state for g in self._rngs],
             "torch_rng": torch.get_rng_state(),
             "samples": self.samples,
             "critic_updates": self.critic_updates,
@@ -242,10 +279,14 @@ class IRRL:
             self.target_actor.load_state_dict(d["target_actor"])
             self.target_critic.load_state_dict(d["target_critic"])
         self.replay.load_state_dict(d["replay"])
-        for g, state in zip((self.rng_states, self.rng_noise, self.rng_flights), d["rngs"], strict=True):
+        for g, state in zip(self._rngs, d["rngs"], strict=True):
             g.bit_generator.state = state
         torch.set_rng_state(d["torch_rng"])
         self.samples, self.critic_updates = int(d["samples"]), int(d["critic_updates"])
+
+    @property
+    def _rngs(self) -> tuple[np.random.Generator, ...]:
+        return self.rng_states, self.rng_noise, self.rng_flights, self.rng_start
 
     def network_params(self) -> int:
         """Parameters of every network the learner keeps (actor, critic and any target copies)."""

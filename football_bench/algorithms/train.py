@@ -25,6 +25,8 @@ from tqdm import tqdm
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
 from football_bench.algorithms.problem import OneStepProblem, TaskProblem
+from football_bench.constants import REPO_ROOT
+from football_bench.evaluation.contract import load_agent, task_spec
 
 CURVE_FIELDS = ("samples", "wall_time_s", "val_re", "val_reward", "train_success", "critic_loss", "noise_std")
 BUDGET_FIELDS = frozenset({"total_samples", "time_budget_s"})
@@ -83,6 +85,17 @@ def time_to_fraction(rows: list[dict[str, float]], fraction: float) -> dict[str,
         if r["val_re"] >= fraction * final:
             return {"samples": r["samples"], "wall_time_s": r["wall_time_s"]}
     return {"samples": None, "wall_time_s": None}
+
+
+def resolve_agent_path(path: str) -> Path:
+    """An agent file named in a config: as given (relative to the working directory), else in the repository."""
+    for candidate in (Path(path), REPO_ROOT / path):
+        if candidate.is_file():
+            return candidate
+    raise ValueError(
+        f"start_agent {path!r}: no such agent file here or in {REPO_ROOT}; give the path of an agent file, "
+        'or start_agent = "" for the random initialization.'
+    )
 
 
 def check_run_dir(run_dir: Path, resume: bool) -> Path:
@@ -165,6 +178,13 @@ def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, pr
         check_same_settings(run_dir, saved["config"], dataclasses.asdict(config))
         learner.load_state_dict(saved["learner"])
         rows, elapsed = saved["curve"], saved["elapsed_s"]
+    elif config.start_agent:
+        start = load_agent(resolve_agent_path(config.start_agent), task_spec(problem.task))
+        loss = learner.fit_actor(start.agent.act)
+        if progress:
+            print(f"actor fitted to {start.path} (MSE {loss:.2e}), sha256 {start.sha256}", file=sys.stderr)
+        start_record = {"file": config.start_agent, "sha256": start.sha256, "fit_mse": loss}
+        (run_dir / "start_agent.json").write_text(json.dumps(start_record, indent=1) + "\n")
     (run_dir / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1) + "\n")
     curve = Curve(run_dir, f"IRRL on {problem.task.id} ({config.setting}, K={config.repeats})", rows, elapsed)
 
