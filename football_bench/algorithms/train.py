@@ -179,11 +179,13 @@ def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, pr
         learner.load_state_dict(saved["learner"])
         rows, elapsed = saved["curve"], saved["elapsed_s"]
     elif config.start_agent:
+        began = time.perf_counter()
         start = load_agent(resolve_agent_path(config.start_agent), task_spec(problem.task))
         loss = learner.fit_actor(start.agent.act)
+        elapsed = time.perf_counter() - began  # the fit is part of the run's training time
         if progress:
-            print(f"actor fitted to {start.path} (MSE {loss:.2e}), sha256 {start.sha256}", file=sys.stderr)
-        start_record = {"file": config.start_agent, "sha256": start.sha256, "fit_mse": loss}
+            print(f"actor fitted to {start.path} in {elapsed:.0f} s (MSE {loss:.2e})", file=sys.stderr)
+        start_record = {"file": config.start_agent, "sha256": start.sha256, "fit_mse": loss, "fit_s": elapsed}
         (run_dir / "start_agent.json").write_text(json.dumps(start_record, indent=1) + "\n")
     (run_dir / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1) + "\n")
     curve = Curve(run_dir, f"IRRL on {problem.task.id} ({config.setting}, K={config.repeats})", rows, elapsed)
