@@ -20,7 +20,7 @@ from football_bench.algorithms.train import train_irrl, validate
 from football_bench.cli import main
 from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation.contract import load_agent, task_spec
-from football_bench.tasks import action_to_kick, get_task, kick_to_action
+from football_bench.tasks import action_to_kick, get_task, kick_to_action, mirror_actions
 
 
 class NoisyTarget:
@@ -273,3 +273,22 @@ def test_diagnose_refuses_what_it_cannot_read(tiny_pass_run, tmp_path, capsys):
     (run / "config.json").write_text(json.dumps({**config, "gamma": 0.9}))
     assert main(["diagnose", str(run)]) == 1
     assert "unknown IRRL settings ['gamma']" in capsys.readouterr().err
+
+
+def test_a_mirror_learner_is_one_policy_for_both_sides(tmp_path):
+    """With ``mirror`` the networks see dr = 3 states as their dr = 1 mirror images: the replay holds no
+    dr = 3 state, the greedy kicks of mirrored states are exactly mirrored, and the saved policy acts so."""
+    config = tiny_chip_config(total_samples=512, mirror=True, actor_hold_samples=0, start_fit_steps=50)
+    train_irrl(config, tmp_path / "run", progress=False)
+    learner = IRRL(config, TaskProblem("chip"))
+    learner.load_state_dict(torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=False)["learner"])
+    assert learner.replay.count == 512 and set(np.unique(learner.replay.s[:512, 3])) == {1.0, 2.0}
+    states = learner.problem.sample_states(np.random.default_rng(4), 300)
+    mirrored = states * [-1, 1, 1, 1, -1, 1, 1]
+    mirrored[:, 3] = 4.0 - states[:, 3]
+    side = states[:, 3] != 2
+    np.testing.assert_array_equal(learner.act(mirrored)[side], mirror_actions(learner.act(states))[side])
+    agent = load_agent(tmp_path / "run" / "policy.pt", task_spec(get_task("chip"))).agent
+    np.testing.assert_allclose(agent.act(states), learner.act(states), atol=1e-6)
+    with pytest.raises(ValueError, match="Pass-v0 has no mirror fold"):
+        IRRL(tiny_pass_config(mirror=True), TaskProblem("pass")).iteration()

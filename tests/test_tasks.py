@@ -17,6 +17,7 @@ from football_bench.tasks import (
     action_to_kick,
     get_task,
     kick_to_action,
+    mirror_actions,
 )
 
 PASS, CHIP = PassTask(), ChipTask()
@@ -311,3 +312,30 @@ def test_task_input_errors():
         PASS.check_states(np.array([[0, -10, 0, np.nan, 0]]))
     with pytest.raises(ValueError, match="unknown task 'shoot'"):
         get_task("shoot")
+
+
+def test_chip_mirror_fold_is_exact_and_pass_has_none():
+    """Chip-v0 is symmetric in the plane x = 0: every mirrored state with the mirrored kick scores the
+    same, flight for flight, on the same parameter draws; the fold mirrors dr = 3 states into dr = 1."""
+    task = get_task("chip")
+    rng = np.random.default_rng(1)
+    # Random kicks from random states, and kicks near a hand-placed one over the wall that scores.
+    states = np.vstack([task.sample_states(rng, 600), np.repeat([chip_state(2)], 200, axis=0)])
+    lob = kick_to_action(np.array([[0.0, 16.0, 8.0]]), np.zeros((1, 3)))
+    actions = np.vstack([rng.uniform(-1, 1, (600, 6)), lob + rng.normal(0.0, 0.02, (200, 6))])
+    mirrored_states = states * [-1, 1, 1, 1, -1, 1, 1]
+    mirrored_states[:, 3] = 4.0 - states[:, 3]
+    one, _ = task.fly(states, actions, np.random.default_rng(2))
+    two, _ = task.fly(mirrored_states, mirror_actions(actions), np.random.default_rng(2))
+    np.testing.assert_array_equal(one.success, two.success)
+    np.testing.assert_allclose(one.reward, two.reward, atol=1e-12)
+    assert 0.05 < one.success.mean() and np.unique(one.event).size > 1  # the kicks do different things
+    folded, mirrored = task.fold(states)
+    np.testing.assert_array_equal(mirrored, states[:, 3] == 3)
+    np.testing.assert_array_equal(folded[mirrored], mirrored_states[mirrored] * 1.0)
+    np.testing.assert_array_equal(folded[~mirrored], states[~mirrored])
+    assert set(np.unique(folded[:, 3])) == {1.0, 2.0}
+    np.testing.assert_array_equal(mirror_actions(mirror_actions(actions)), actions)
+    np.testing.assert_array_equal(mirror_actions(actions, mirrored)[~mirrored], actions[~mirrored])
+    with pytest.raises(ValueError, match="Pass-v0 has no mirror fold"):
+        get_task("pass").fold(get_task("pass").sample_states(np.random.default_rng(0), 2))

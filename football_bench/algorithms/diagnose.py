@@ -27,7 +27,7 @@ from football_bench.algorithms.networks import Critic
 from football_bench.algorithms.train import validation_rngs
 from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation.contract import load_agent, task_spec
-from football_bench.tasks import action_to_kick, get_task
+from football_bench.tasks import action_to_kick, get_task, mirror_actions
 
 PLANNERS = {"planner (success)": "planner.py", "planner (reward)": "planner_reward.py"}
 LINE_POINTS = 11
@@ -80,11 +80,17 @@ def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: 
     for label, file in PLANNERS.items():
         actions[label] = load_agent(AGENTS_DIR / file, spec).agent.act(states)
 
+    # The critic of a mirror run rates the folded states' kicks.
+    seen, mirrored = task.fold(states) if config.mirror else (states, np.zeros(len(states), dtype=bool))
+
     def fly(a: np.ndarray) -> dict[str, float]:
         # The same parameter draws for every kick: differences are the kicks', not the draws'.
         outcome, _ = task.fly(states, a, np.random.default_rng(seed), repeats=flights)
         with torch.no_grad():
-            q = critic(torch.as_tensor(states, dtype=torch.float32), torch.as_tensor(a, dtype=torch.float32))
+            q = critic(
+                torch.as_tensor(seen, dtype=torch.float32),
+                torch.as_tensor(mirror_actions(a, mirrored), dtype=torch.float32),
+            )
         return {
             "success": float(outcome.success.mean()),
             "reward": float(outcome.reward.mean()),

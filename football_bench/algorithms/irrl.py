@@ -21,7 +21,7 @@ import torch
 from football_bench.algorithms.config import CONFIG_DIR, RunConfig
 from football_bench.algorithms.networks import Actor, Critic
 from football_bench.algorithms.problem import OneStepProblem
-from football_bench.tasks import action_to_kick, kick_to_action
+from football_bench.tasks import action_to_kick, kick_to_action, mirror_actions
 
 
 @dataclass
@@ -76,6 +76,11 @@ class IRRLConfig(RunConfig):
     actor_hold_samples: int = 0
     """Not in the paper: the actor is not updated until this many states are in the replay memory, so
     that the critic first learns the neighbourhood of the actor's start (the target networks still follow)."""
+    mirror: bool = False
+    """Not in the paper: the learner sees the states of one side of the task's mirror symmetry mirrored
+    onto the other (``Task.fold``; Chip-v0: dr = 3 as dr = 1) and mirrors its kicks back, so one policy
+    and one critic serve both sides, with the data of both. Exact: a mirrored state with the mirrored kick
+    scores the same, flight for flight."""
     replay_size: int = 1_000_000
     target_networks: bool = False
     """Ablation: act with, and train the actor against, Polyak-averaged copies of actor and critic."""
@@ -161,10 +166,20 @@ class IRRL:
         self.critic_updates = 0
 
     def act(self, states: np.ndarray) -> np.ndarray:
-        """The greedy policy mu(s) (the target actor's, with target networks)."""
+        """The greedy policy mu(s) (the target actor's, with target networks), on the states as drawn."""
+        folded, mirrored = self._fold(states)
+        return mirror_actions(self._act(folded), mirrored)
+
+    def _act(self, folded: np.ndarray) -> np.ndarray:
         actor = self.target_actor or self.actor
         with torch.no_grad():
-            return actor(torch.as_tensor(states, dtype=torch.float32)).numpy()
+            return actor(torch.as_tensor(folded, dtype=torch.float32)).numpy()
+
+    def _fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The states the networks see (``mirror``: folded), and which were mirrored."""
+        if self.config.mirror:
+            return self.problem.fold(states)
+        return states, np.zeros(len(states), dtype=bool)
 
     def fit_actor(self, act: Callable[[np.ndarray], np.ndarray]) -> float:
         """Fit the actor (and any target actor) to the kicks ``act`` gives (``start_agent``); returns the last
@@ -175,6 +190,8 @@ class IRRL:
         for _ in range(c.start_fit_steps):
             states = self.problem.sample_states(self.rng_start, c.batch_size)
             kicks = np.asarray(act(states.astype(np.float32)), dtype=np.float64)
+            states, mirrored = self._fold(states)
+            kicks = mirror_actions(kicks, mirrored)  # the folded states' kicks: the mirror is its own inverse
             if c.actor_head == "ball":
                 kicks = kick_to_action(*action_to_kick(kicks))
             loss = torch.nn.functional.mse_loss(
@@ -191,22 +208,23 @@ class IRRL:
         """Draw, act, fly K times, store, update. Returns the iteration's training statistics."""
         c = self.config
         states = self.problem.sample_states(self.rng_states, c.states_per_iteration)
+        folded, mirrored = self._fold(states)
         spin_held = self.spin_held
         if self.samples < c.warmup_samples:
             actions = self.rng_noise.uniform(-1, 1, (len(states), 6)).astype(np.float32)
         else:
             noise = self.rng_noise.normal(0.0, c.noise_std(self.samples), (len(states), 6))
-            actions = np.clip(self.act(states) + noise, -1.0, 1.0).astype(np.float32)
+            actions = np.clip(self._act(folded) + noise, -1.0, 1.0).astype(np.float32)
         if spin_held:
             actions[:, SPIN] = 0.0
         if c.actor_head == "ball":
             actions = kick_to_action(*action_to_kick(actions)).astype(np.float32)
-        rewards, success = self.problem.score(states, actions, self.rng_flights, c.repeats)
+        rewards, success = self.problem.score(states, mirror_actions(actions, mirrored), self.rng_flights, c.repeats)
         scale = 1.0 - (1.0 - c.lr_final_fraction) * min(self.samples / max(c.total_samples, 1), 1.0)
         for opt, lr in ((self.actor_opt, c.actor_lr), (self.critic_opt, c.critic_lr)):
             for group in opt.param_groups:
                 group["lr"] = lr * scale
-        self.replay.add(states.astype(np.float32), actions, rewards.mean(axis=1).astype(np.float32))
+        self.replay.add(folded.astype(np.float32), actions, rewards.mean(axis=1).astype(np.float32))
         self.samples += len(states)
         critic_loss = actor_q = 0.0
         for _ in range(c.critic_updates_per_iteration):
@@ -300,6 +318,7 @@ class IRRL:
             "state_dict": actor.state_dict(),
             "hidden": list(self.config.hidden),
             "head": self.config.actor_head,
+            "mirror": self.config.mirror,
             "task": self.config.task,
             "samples": self.samples,
         }

@@ -6,6 +6,7 @@ A ``policy.pt`` of ``football-bench train`` holds the acting network only: IRRL'
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import ClassVar
 
@@ -13,6 +14,7 @@ import numpy as np
 import torch
 
 from football_bench.algorithms.networks import Actor
+from football_bench.tasks import get_task
 
 
 class ActorAgent:
@@ -39,7 +41,12 @@ class ActorAgent:
             actor = Actor(spec.obs_low, spec.obs_high, tuple(saved["hidden"]), saved.get("head", "cube"))
             actor.load_state_dict(saved["state_dict"])
             actor.eval()
-            self._act = lambda obs: actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
+            def act(obs: np.ndarray) -> np.ndarray:
+                return actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
+            # An actor trained on the task's folded states (IRRLConfig.mirror) acts through the fold.
+            self._act = partial(get_task(spec.task_id).act_folded, act) if saved.get("mirror") else act
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:

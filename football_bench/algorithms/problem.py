@@ -42,3 +42,7 @@ class TaskProblem:
     ) -> tuple[np.ndarray, np.ndarray]:
         outcome, _ = self.task.fly(states, actions, rng, repeats=repeats, engine=self.engine)
         return outcome.reward, outcome.success
+
+    def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The task's mirror fold (``Task.fold``): the states with one side mirrored, and which were."""
+        return self.task.fold(states)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from football_bench.tasks.action import ACTION_DIM, action_to_kick, kick_to_action
+from football_bench.tasks.action import ACTION_DIM, action_to_kick, kick_to_action, mirror_actions
 from football_bench.tasks.base import Outcome, Task, TaskEvent, time_reward
 from football_bench.tasks.chip_v0 import ChipTask
 from football_bench.tasks.pass_v0 import PassTask
@@ -31,5 +31,6 @@ __all__ = [
     "action_to_kick",
     "get_task",
     "kick_to_action",
+    "mirror_actions",
     "time_reward",
 ]

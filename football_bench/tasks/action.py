@@ -62,3 +62,18 @@ def kick_to_action(vel_mps: np.ndarray, spin_radps: np.ndarray) -> np.ndarray:
         raise ValueError(f"vel_mps[{int(np.argmin(v[:, 2]))}, 2] < 0: a ball on the ground cannot be kicked downwards.")
     a = np.column_stack([v[:, 0] / C.MAX_SPEED_MPS, v[:, 1] / C.MAX_SPEED_MPS, 2.0 * v[:, 2] / C.MAX_SPEED_MPS - 1.0])
     return np.clip(np.column_stack([a, w / C.MAX_SPIN_RADPS]), -1.0, 1.0)
+
+
+MIRROR_SIGNS = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
+"""Multiplies an action to mirror its kick in the plane x = 0: v_x flips, and the spin, an axial vector,
+becomes (w_x, -w_y, -w_z)."""
+
+
+def mirror_actions(actions: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+    """The actions ``(n, 6)`` of the kicks mirrored in the plane x = 0 (their own inverse); with ``rows``
+    (a boolean mask, ``(n,)``) only those rows, the others as they are. Keeps a floating dtype."""
+    arr = np.asarray(actions)
+    mirrored = _check("action", arr, ACTION_DIM) * MIRROR_SIGNS
+    if rows is not None:
+        mirrored = np.where(np.asarray(rows)[:, None], mirrored, arr)
+    return mirrored.astype(arr.dtype if np.issubdtype(arr.dtype, np.floating) else np.float64)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from football_bench.physics import Engine, FlightParams, FlightResult, make_engine
-from football_bench.tasks.action import action_to_kick
+from football_bench.tasks.action import action_to_kick, mirror_actions
 
 TIME_COST_REF_SPM: float = 0.055
 """t_0 of eqs. 40 and 48: the expected unit time cost [s/m]."""
@@ -112,6 +113,18 @@ class Task(ABC):
     @abstractmethod
     def outcome(self, states: np.ndarray, result: FlightResult, params: FlightParams) -> Outcome:
         """Events, reward terms and success of flights ``result`` from ``states`` (one row each)."""
+
+    def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The states with those of one side mirrored onto the other in the plane x = 0, and which were
+        mirrored, for a task whose state distribution, rules and reward are symmetric under that mirror
+        (a mirrored state with the mirrored kick, ``mirror_actions``, scores the same, flight for flight)."""
+        raise ValueError(f"{self.id} has no mirror fold in this suite; train it with mirror = false.")
+
+    def act_folded(self, act: Callable[[np.ndarray], np.ndarray], states: np.ndarray) -> np.ndarray:
+        """``act``'s kicks for the folded ``states``, mirrored back where the states were: a policy of one
+        side of the fold acting on both."""
+        folded, mirrored = self.fold(states)
+        return mirror_actions(act(folded.astype(np.float32)), mirrored)
 
     def check_states(self, states: np.ndarray) -> np.ndarray:
         """``states`` as float64 ``(n, obs_dim)``, or a ``ValueError`` saying what is wrong."""
