@@ -11,10 +11,12 @@ around them and uniform ones); cross-entropy searches from the 3 best candidates
 candidate of an iteration); the best of the 3 results over 96 fresh draws. The starting kicks:
 the vacuum-ballistic heuristic's and, for Chip, 16 kicks past either edge of the wall, curled
 back towards the goal by sidespin (elevation, speed and a topspin tilt of the spin axis on a
-grid) and 8 slow curled lobs to either side, over the wall's corner (steeper and slower: a trained
-agent found this family, the edge curls missed it). Chip's success landscape has several separate
-optima per state (over the wall, around either edge with more or less lift); a single search from
-one start settles in the nearest.
+grid), 8 slow curled lobs to either side, over the wall's corner (steeper and slower: a trained
+agent found this family, the edge curls missed it), and the kick of the IRRL reference agent
+(``agents/weights/irrl_chip.pt``): the search is then at least about as good as the best learner,
+and what it adds says how much planning each state on the simulator gains over it. Chip's success
+landscape has several separate optima per state (over the wall, around either edge with more or
+less lift); a single search from one start settles in the nearest.
 Each state seeds its own generator from its observation, so the kick does not depend on the batch.
 """
 
@@ -26,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from football_bench.algorithms.policy import weights_agent
 from football_bench.physics import FlightParams
 from football_bench.tasks import action_to_kick, get_task, kick_to_action
 
@@ -65,18 +68,28 @@ LOBS = [(el, speed, off) for el in (25.0, 35.0) for speed in (19.0, 23.0) for of
 the line to the goal centre [deg]), with full sidespin about the vertical."""
 
 
+LEARNED_STARTS = {"chip": "irrl_chip.pt"}
+"""Per task, the trained reference agent (``weights/``) whose kick is one more start."""
+
+
 class Agent:
     name = "planner"
     category = "model-based"
     success_weight = 1.0
     reward_weight = 0.1
     """The search maximizes ``success_weight * success rate + reward_weight * mean reward``."""
+    learned_start = True
+    """Start from the trained reference agent's kick too (``LEARNED_STARTS``)."""
 
     def __init__(self, spec) -> None:
         self.task = get_task(spec.task_id)
         heuristic = _heuristic()
         self.straight = heuristic.pass_kicks if self.task.name == "pass" else heuristic.chip_kicks
         self.engine = self.task.engine("fast")
+        self.learned = None
+        if self.learned_start and self.task.name in LEARNED_STARTS:
+            weights = Path(__file__).with_name("weights") / LEARNED_STARTS[self.task.name]
+            self.learned = weights_agent(weights, name="irrl")(spec)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
@@ -139,6 +152,9 @@ class Agent:
         edge of the wall with sidespin that curls them back towards the goal."""
         vel = self.straight(obs)
         starts = [kick_to_action(vel, np.zeros_like(vel))]
+        if self.learned is not None:  # one state at a time: a network's float sums depend on the batch
+            rows = obs.astype(np.float32)
+            starts.append(np.concatenate([self.learned.act(rows[i : i + 1]) for i in range(len(rows))]).astype(float))
         if self.task.name == "chip":
             goal_az = np.arctan2(-obs[:, 1], -obs[:, 0])
             for side in (-1.0, 1.0):

@@ -13,3 +13,4 @@ class Agent(SuccessPlanner):
     name = "planner-reward"
     success_weight = 0.0
     reward_weight = 1.0
+    learned_start = False  # the hand-made starts only: a search of the reward landscape on its own
