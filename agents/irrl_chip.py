@@ -3,7 +3,8 @@
 It acts with `weights/irrl_chip.pt`, the greedy actor of the run documented in docs/results.md
 (seed 0, also `results/reproduce-full/runs/irrl-chip-seed0`), trained with Chip-v0's default config:
 started from `curl.py`'s kicks, the actor held for 40k states, the mirror fold (none in the paper;
-docs/training.md). The saved policy records the fold, so the agent acts through it.
+docs/training.md), both learning rates decaying to a tenth. The saved policy records the fold, so
+the agent acts through it.
 """
 
 from pathlib import Path

@@ -171,10 +171,18 @@ def test_config_files_are_complete_and_typed():
         ValueError, match=r"no IRRL config irrl_pass_turbo\.toml; the settings of 'pass': fast, paper\.$"
     ):
         IRRLConfig.for_task("pass", "turbo")
-    # Chip-v0's default and its scratch setting differ in the start and the mirror fold alone.
+    # Chip-v0's default and its scratch setting differ in the start, the mirror fold and the rates' decay alone.
     fast, scratch = (dataclasses.asdict(IRRLConfig.for_task("chip", s)) for s in ("fast", "scratch"))
     differ = {k for k in fast if fast[k] != scratch[k]}
-    assert differ == {"setting", "start_agent", "actor_hold_samples", "noise_start", "warmup_samples", "mirror"}
+    assert differ == {
+        "setting",
+        "start_agent",
+        "actor_hold_samples",
+        "noise_start",
+        "warmup_samples",
+        "mirror",
+        "lr_final_fraction",
+    }
 
 
 def tiny_chip_config(**kw) -> IRRLConfig:
