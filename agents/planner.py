@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from football_bench.algorithms.policy import weights_agent
-from football_bench.kicks import chip_kicks, pass_kicks
+from football_bench.kicks import chip_kicks, pass_kicks, shot_kicks, through_goal_line
 from football_bench.physics import FlightParams
 from football_bench.tasks import action_to_kick, get_task, kick_to_action
 
@@ -57,6 +57,10 @@ LOBS = [(el, speed, off) for el in (25.0, 35.0) for speed in (19.0, 23.0) for of
 the line to the goal centre [deg]), with full sidespin about the vertical."""
 
 
+SHOTS = [(x, z, speed) for x in (-3.3, -2.5, 2.5, 3.3) for z in (0.4, 2.0) for speed in (28.0, 34.0)]
+"""Shot starting kicks: straight vacuum kicks through the goal-line point (x [m], z [m]) at a speed [m/s]
+(low solution), without spin."""
+
 LEARNED_STARTS = {"chip": "irrl_chip.pt"}
 """Per task, the trained reference agent (``weights/``) whose kick is one more start."""
 
@@ -72,7 +76,7 @@ class Agent:
 
     def __init__(self, spec) -> None:
         self.task = get_task(spec.task_id)
-        self.straight = pass_kicks if self.task.name == "pass" else chip_kicks
+        self.straight = {"pass": pass_kicks, "chip": chip_kicks, "shot": shot_kicks}[self.task.name]
         self.engine = self.task.engine("fast")
         self.learned = None
         if self.learned_start and self.task.name in LEARNED_STARTS:
@@ -162,6 +166,10 @@ class Agent:
                     w = np.zeros_like(v)
                     w[:, 2] = -side * CURL_SPIN_RADPS
                     starts.append(kick_to_action(v, w))
+        if self.task.name == "shot":
+            for x, z, speed in SHOTS:
+                vel = through_goal_line(obs[:, 0:2], x, z, speed)
+                starts.append(kick_to_action(vel, np.zeros_like(vel)))
         return np.stack(starts, axis=1)
 
 

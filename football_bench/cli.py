@@ -14,7 +14,7 @@ from football_bench import __version__
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
 
-TASK_CHOICES = ("pass", "chip")
+TASK_CHOICES = ("pass", "chip", "shot")
 
 
 def _study(args: argparse.Namespace) -> int:

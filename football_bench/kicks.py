@@ -79,6 +79,30 @@ def chip_kicks(obs: np.ndarray) -> np.ndarray:
     return _cap(vel)
 
 
+SHOT_SPEED_MPS = 30.0
+SHOT_TARGET_X_M = 3.0
+SHOT_TARGET_Z_M = 1.2
+
+
+def through_goal_line(take_off: np.ndarray, x_m: np.ndarray | float, z_m: float, speed_mps: float) -> np.ndarray:
+    """Velocity [m/s] of the low vacuum trajectory from ``take_off`` (rows of x, y [m]) through the
+    goal-line point (x_m, 0, z_m) at ``speed_mps`` (the 45-degree lob where that speed cannot get there)."""
+    offset = np.column_stack([x_m - take_off[:, 0], -take_off[:, 1]])
+    s = np.linalg.norm(offset, axis=1)
+    v2 = speed_mps**2
+    disc = np.maximum(v2**2 - G * (G * s**2 + 2.0 * z_m * v2), 0.0)
+    angle = np.arctan((v2 - np.sqrt(disc)) / (G * s))
+    horizontal = speed_mps * np.cos(angle)
+    return _cap(np.column_stack([horizontal[:, None] * offset / s[:, None], speed_mps * np.sin(angle)]))
+
+
+def shot_kicks(obs: np.ndarray) -> np.ndarray:
+    """Shot-v0: velocity [m/s] of a flat 30 m/s vacuum kick through the goal-line point (3 m, 1.2 m) on the
+    side away from the keeper."""
+    x_t = np.where(obs[:, 3] >= 0.0, -SHOT_TARGET_X_M, SHOT_TARGET_X_M)
+    return through_goal_line(obs[:, 0:2], x_t, SHOT_TARGET_Z_M, SHOT_SPEED_MPS)
+
+
 def curl_kicks(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Chip-v0: velocity [m/s] and spin [rad/s] of a 22 m/s kick at 26 degrees, aimed 21 degrees off the
     line to the goal centre towards the required side, with the spin cap's sidespin about the vertical
@@ -106,7 +130,7 @@ class HeuristicAgent:
     category = "heuristic"
 
     def __init__(self, spec: TaskSpec) -> None:
-        self.kicks = pass_kicks if spec.task_name == "pass" else chip_kicks
+        self.kicks = {"pass": pass_kicks, "chip": chip_kicks, "shot": shot_kicks}[spec.task_name]
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         vel = self.kicks(np.asarray(obs, dtype=np.float64))

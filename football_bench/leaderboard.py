@@ -58,7 +58,7 @@ from football_bench.evaluation.stats import wilson_interval
 from football_bench.tasks import ACTION_DIM, Task, get_task
 
 LEADERBOARD_DIR = REPO_ROOT / "leaderboard"
-TASK_IDS = ("Pass-v0", "Chip-v0")
+TASK_IDS = ("Pass-v0", "Chip-v0", "Shot-v0")
 
 
 class SubmitError(ValueError):

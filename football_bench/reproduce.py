@@ -32,7 +32,7 @@ from football_bench.evaluation import PUBLIC, evaluate_file, read_result, write_
 from football_bench.tasks import get_task
 
 ALGORITHMS = REPRODUCED
-TASKS = ("pass", "chip")
+TASKS = ("pass", "chip", "shot")
 CEILING_RESULTS = REPO / "leaderboard" / "entries" / "{task}" / "planner.self.json"
 """The model-based ceiling of the report: its self-reported leaderboard entry (public seed)."""
 BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"

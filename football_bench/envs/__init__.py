@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-ENV_IDS = ("football_bench/Pass-v0", "football_bench/Chip-v0")
+ENV_IDS = ("football_bench/Pass-v0", "football_bench/Chip-v0", "football_bench/Shot-v0")
 
 
 def register_envs() -> None:
     """Register the gymnasium ids (idempotent)."""
-    for env_id, cls in zip(ENV_IDS, ("Pass", "Chip"), strict=True):
+    for env_id, cls in zip(ENV_IDS, ("Pass", "Chip", "Shot"), strict=True):
         if env_id not in gym.registry:
             gym.register(
                 id=env_id,

@@ -149,6 +149,41 @@ class ChipEnv(KickEnv):
         super().__init__("chip", engine, render_mode)
 
 
+class ShotEnv(KickEnv):
+    """``football_bench/Shot-v0``: a direct free kick past a goalkeeper who reacts after 0.25 s (SPEC §9).
+
+    ## Observation space
+    ``Box(4,)`` float32: ``(x0, y0, z0, x_k)``: take-off point [m] (x0 in [-15, 15], y0 in
+    [-30, -18], z0 = 0) and the keeper's place on the goal line [m] (x_k in [-1, 1]). The goal
+    line is y = 0, the goal 7.32 m x 2.44 m centred on x = 0.
+
+    ## Action space
+    As ``PassEnv``.
+
+    ## Reward
+    First event wins: ground or ceiling, ``-2 delta`` (delta against the goal centre); the goal
+    plane outside the frame, eq. 47's outer branches (wide ``-0.068 |x| + 0.75``, over the bar
+    ``-0.14 (z - 1.22) + 1.1708``); in the frame ``1.5 + 0.5 tanh(m / 0.5)``, where the keeper
+    margin ``m = |(x - x_k, z - 1)| - (1 + 4 max(t_f - 0.25, 0))`` [m] (saved when ``m <= 0``).
+    ``info`` holds ``reward_miss``, ``reward_off_target`` and ``reward_on_target`` (summing to the
+    reward), ``keeper_margin`` (NaN when the goal plane is not reached), ``delta``, ``t_f``,
+    ``t_s`` (t_f / d_d), ``event`` (``ground``, ``ceiling``, ``goal_plane``), ``end_pos``,
+    ``is_success`` and the flight's parameters.
+
+    ## Episode end
+    After one step. Success: the goal plane crossed in the frame and not saved (m > 0).
+
+    ## Arguments
+    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None, "rgb_array" or "rgb_array_list").
+
+    ## Version history
+    v0: as specified in SPEC.md §9 (beyond the paper).
+    """
+
+    def __init__(self, engine: Engine | str = "fast", render_mode: str | None = None) -> None:
+        super().__init__("shot", engine, render_mode)
+
+
 class KickVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` kicks of a task flown in one engine call per ``step``.
 
@@ -197,3 +232,10 @@ class ChipVectorEnv(KickVectorEnv):
 
     def __init__(self, num_envs: int = 1, engine: Engine | str = "fast") -> None:
         super().__init__("chip", num_envs, engine)
+
+
+class ShotVectorEnv(KickVectorEnv):
+    """``Shot-v0`` natively vectorized (``gym.make_vec("football_bench/Shot-v0", n)``)."""
+
+    def __init__(self, num_envs: int = 1, engine: Engine | str = "fast") -> None:
+        super().__init__("shot", num_envs, engine)

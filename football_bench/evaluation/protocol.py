@@ -28,7 +28,7 @@ OFFICIAL_ENGINE = {"name": "fast", "timestep_s": DEFAULT_TIMESTEP_S}
 HIDDEN_SEED_ENV = "FOOTBALL_BENCH_HIDDEN_SEED"
 HIDDEN_SEED_FILE_ENV = "FOOTBALL_BENCH_HIDDEN_SEED_FILE"
 MIN_HIDDEN_SEED_BITS = 64
-_TASK_KEYS = {"pass": 1, "chip": 2}
+_TASK_KEYS = {"pass": 1, "chip": 2, "shot": 3}
 _STREAMS = ("test_states", "test_flights", "reliability_flights", "r50_states", "r50_flights", "agent")
 
 
@@ -94,6 +94,8 @@ def reliability_states(task: Task) -> np.ndarray:
     +y, -y. Chip: ball at (-10, -20, 0), wall 9.15 m away on the line to the goal, dr = 1, 2, 3."""
     if task.name == "pass":
         return np.array([[0.0, -20.0, 0.0, vx, vy] for vx, vy in ((6, 0), (-6, 0), (0, 6), (0, -6))])
+    if task.name == "shot":
+        return np.array([[0.0, -20.0, 0.0, 0.0], [-12.0, -22.0, 0.0, -0.5], [12.0, -25.0, 0.0, 1.0]])
     ball = np.array([-10.0, -20.0])
     wall = ball + 9.15 * (-ball) / np.linalg.norm(ball)
     return np.array([[*ball, 0.0, dr, *wall, WALL_HALF_HEIGHT_M] for dr in (1.0, 2.0, 3.0)])
@@ -102,4 +104,6 @@ def reliability_states(task: Task) -> np.ndarray:
 def reliability_labels(task: Task) -> list[str]:
     if task.name == "pass":
         return ["runner +x", "runner -x", "runner +y", "runner -y"]
+    if task.name == "shot":
+        return ["(0, -20) keeper 0", "(-12, -22) keeper -0.5", "(12, -25) keeper 1"]
     return ["dr=1 (-x side)", "dr=2 (over)", "dr=3 (+x side)"]

@@ -6,8 +6,9 @@ from football_bench.tasks.action import ACTION_DIM, action_to_kick, kick_to_acti
 from football_bench.tasks.base import Outcome, Task, TaskEvent, time_reward
 from football_bench.tasks.chip_v0 import ChipTask
 from football_bench.tasks.pass_v0 import PassTask
+from football_bench.tasks.shot_v0 import ShotTask
 
-TASKS: dict[str, Task] = {"pass": PassTask(), "chip": ChipTask()}
+TASKS: dict[str, Task] = {"pass": PassTask(), "chip": ChipTask(), "shot": ShotTask()}
 """Tasks by short name; ``get_task`` also accepts versioned ids such as ``"Pass-v0"``."""
 
 
@@ -26,6 +27,7 @@ __all__ = [
     "ChipTask",
     "Outcome",
     "PassTask",
+    "ShotTask",
     "Task",
     "TaskEvent",
     "action_to_kick",

@@ -28,7 +28,7 @@ class TaskEvent(IntEnum):
     GROUND = 0
     CEILING = 1
     WALL = 2  #: crossed the wall plane in breach of the direction requirement (Chip)
-    GOAL_PLANE = 3  #: crossed the goal plane y = 0 (Chip)
+    GOAL_PLANE = 3  #: crossed the goal plane y = 0 (Chip, Shot)
     TIMEOUT = 4  #: the flight-time guard (never expected)
 
 
@@ -56,6 +56,8 @@ class Outcome:
     """Relative distance to the destination (eqs. 35-37)."""
     params: dict[str, np.ndarray] = field(default_factory=dict)
     """The sampled physical parameters of each flight."""
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
+    """Task-specific figures of each flight (Shot: the keeper margin [m]), passed on in ``info``."""
 
     def reshape(self, *shape: int) -> Outcome:
         """The same flights with leading shape ``shape`` (e.g. ``(n * K,)`` to ``(n, K)`` and back)."""
@@ -74,6 +76,7 @@ class Outcome:
             r(self.t_s_spm),
             r(self.delta),
             {k: r(v) for k, v in self.params.items()},
+            {k: r(v) for k, v in self.extras.items()},
         )
 
     def event_names(self) -> np.ndarray:
