@@ -16,7 +16,9 @@ agent found this family, the edge curls missed it), and the kick of the IRRL ref
 (``agents/weights/irrl_chip.pt``): the search is then at least about as good as the best learner,
 and what it adds says how much planning each state on the simulator gains over it. Chip's success
 landscape has several separate optima per state (over the wall, around either edge with more or
-less lift); a single search from one start settles in the nearest.
+less lift); a single search from one start settles in the nearest. For Shot the starts are the
+heuristic's kick, straight kicks through points near either post, low and high, at two speeds
+(``SHOTS``), and the IRRL reference agent's kick (``agents/weights/irrl_shot.pt``).
 Each state seeds its own generator from its observation, so the kick does not depend on the batch.
 """
 
@@ -61,7 +63,7 @@ SHOTS = [(x, z, speed) for x in (-3.3, -2.5, 2.5, 3.3) for z in (0.4, 2.0) for s
 """Shot starting kicks: straight vacuum kicks through the goal-line point (x [m], z [m]) at a speed [m/s]
 (low solution), without spin."""
 
-LEARNED_STARTS = {"chip": "irrl_chip.pt"}
+LEARNED_STARTS = {"chip": "irrl_chip.pt", "shot": "irrl_shot.pt"}
 """Per task, the trained reference agent (``weights/``) whose kick is one more start."""
 
 

@@ -1,0 +1,11 @@
+"""Reference agent: DDPG (Stable-Baselines3) trained on Shot-v0 (`football-bench train ddpg --task shot`).
+
+It acts with `weights/ddpg_shot.pt`, the acting network of seed 0 of the full reproduction
+(`results/reproduce-full/runs/ddpg-shot-seed0`, docs/results.md).
+"""
+
+from pathlib import Path
+
+from football_bench.algorithms.policy import weights_agent
+
+Agent = weights_agent(Path(__file__).with_name("weights") / "ddpg_shot.pt", name="ddpg")
