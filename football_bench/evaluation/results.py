@@ -13,6 +13,8 @@ from typing import Any
 
 import jsonschema
 
+from football_bench.tasks import TASKS
+
 SCHEMA_PATH = Path(__file__).with_name("result.schema.json")
 SCHEMA_NAME = "football-bench/result"
 SCHEMA_VERSION = 1
@@ -24,9 +26,15 @@ class ResultFileError(Exception):
     """A result file that cannot be used; the message says why."""
 
 
-@cache
 def _validator() -> jsonschema.protocols.Validator:
+    """The schema, with the task ids of ``TASKS`` as they are now (a task registered at runtime included)."""
+    return _validator_for(tuple(sorted(task.id for task in TASKS.values())))
+
+
+@cache
+def _validator_for(task_ids: tuple[str, ...]) -> jsonschema.protocols.Validator:
     schema = json.loads(SCHEMA_PATH.read_text())
+    schema["properties"]["task"]["properties"]["id"]["enum"] = list(task_ids)
     cls = jsonschema.validators.validator_for(schema)
     cls.check_schema(schema)
     return cls(schema)
