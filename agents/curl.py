@@ -5,7 +5,7 @@ goal centre towards the required side, with the spin cap's sidespin about the ve
 ball rises past the wall's corner and curls back towards the goal. dr = 2: the heuristic agent's
 lob over the wall. One kick shape for every distance: it shows how far a hand-made curl gets, and
 it is where IRRL's Chip-v0 actor starts (its config's ``start_agent = "curl"``). The kick law is
-library code (``football_bench.kicks``).
+library code (``football_bench.tasks.chip_v0.curl_law``, through ``football_bench.kicks``).
 """
 
 from football_bench.kicks import CurlAgent as Agent

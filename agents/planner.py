@@ -28,9 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from football_bench.algorithms.policy import weights_agent
-from football_bench.kicks import chip_kicks, pass_kicks, shot_kicks, through_goal_line
 from football_bench.physics import FlightParams
 from football_bench.tasks import action_to_kick, get_task, kick_to_action
+from football_bench.tasks.shot_v0 import through_goal_line
 
 SCREEN = (1024, 8)
 """(candidates, parameter draws) of the first, wide screen."""
@@ -76,7 +76,7 @@ class Agent:
 
     def __init__(self, spec) -> None:
         self.task = get_task(spec.task_id)
-        self.straight = {"pass": pass_kicks, "chip": chip_kicks, "shot": shot_kicks}[self.task.name]
+        self.straight = self.task.kick_laws()["heuristic"]
         self.engine = self.task.engine("fast")
         self.learned = None
         if self.learned_start and self.task.name in LEARNED_STARTS:
@@ -142,8 +142,7 @@ class Agent:
     def _starts(self, obs: np.ndarray) -> np.ndarray:
         """Initial kicks: the straight vacuum-ballistic one and, for Chip, the grid of kicks past either
         edge of the wall with sidespin that curls them back towards the goal."""
-        vel = self.straight(obs)
-        starts = [kick_to_action(vel, np.zeros_like(vel))]
+        starts = [self.straight(obs)]
         if self.learned is not None:  # one state at a time: a network's float sums depend on the batch
             rows = obs.astype(np.float32)
             starts.append(np.concatenate([self.learned.act(rows[i : i + 1]) for i in range(len(rows))]).astype(float))

@@ -1,7 +1,7 @@
 """football-bench: a MuJoCo football-kick benchmark for immediate-return reinforcement learning.
 
-Importing the package registers the gymnasium ids ``football_bench/Pass-v0`` and
-``football_bench/Chip-v0`` when gymnasium is installed.
+Importing the package registers the gymnasium id ``football_bench/<Task.id>`` of every task
+(``football_bench.tasks.TASKS``) when gymnasium is installed.
 """
 
 from __future__ import annotations
@@ -12,11 +12,7 @@ if not os.environ.get("DISPLAY"):
     # Headless: MuJoCo picks its GL backend at import, so choose off-screen EGL before that.
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-__version__ = "0.1.0"
-"""The package's release (``football-bench --version``)."""
-
-BENCHMARK_VERSION = 0
-"""SPEC.md's version: task dynamics, rewards, state distributions and the evaluation protocol."""
+from football_bench.version import BENCHMARK_VERSION, __version__
 
 try:
     from football_bench.envs import register_envs
@@ -31,3 +27,6 @@ def evaluate(agent, task, **kwargs):
     from football_bench.evaluation import evaluate as _evaluate
 
     return _evaluate(agent, task, **kwargs)
+
+
+__all__ = ["BENCHMARK_VERSION", "__version__", "evaluate"]

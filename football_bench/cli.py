@@ -10,11 +10,12 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from football_bench import __version__
 from football_bench.algorithms import REPRODUCED, TRAINABLE
+from football_bench.algorithms.run_agent import agent_file
+from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
-
-TASK_CHOICES = ("pass", "chip", "shot")
+from football_bench.tasks import TASKS
+from football_bench.version import __version__
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -28,20 +29,19 @@ def _study(args: argparse.Namespace) -> int:
 
 
 def _tasks(name: str) -> list[str]:
-    return list(TASK_CHOICES) if name == "all" else [name]
-
-
-def _limits(args: argparse.Namespace):
-    from football_bench.evaluation.limits import Limits
-
-    return Limits(time_limit_s=args.time_limit, batch_timeout_s=args.batch_timeout, memory_limit_mb=args.memory_limit)
+    return list(TASKS) if name == "all" else [name]
 
 
 def _validate(args: argparse.Namespace) -> int:
     from football_bench.evaluation.validate import validate_agent
 
     for name in _tasks(args.task):
-        print(validate_agent(args.agent, name, limits=_limits(args), isolation=args.isolation))
+        with agent_file(args.agent) as path:
+            print(
+                validate_agent(
+                    path, name, limits=limits_from_args(args), isolation=args.isolation, where=str(args.agent)
+                )
+            )
     return 0
 
 
@@ -57,18 +57,20 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
     from football_bench.tasks import get_task
 
     task = get_task(name)
-    result = evaluate_file(
-        args.agent,
-        task,
-        seed=seed,
-        engine=getattr(args, "engine", "fast"),
-        batch=args.batch,
-        limits=_limits(args),
-        isolation=args.isolation,
-        secrets=(args.hidden_seed_file, *secrets),
-        progress=not args.quiet,
-        where=str(args.agent),
-    )
+    with agent_file(args.agent) as path:
+        result = evaluate_file(
+            path,
+            task,
+            seed=seed,
+            engine=getattr(args, "engine", "fast"),
+            batch=args.batch,
+            limits=limits_from_args(args),
+            isolation=args.isolation,
+            secrets=(args.hidden_seed_file, *secrets),
+            progress=not args.quiet,
+            where=str(args.agent),
+            source=None if path == args.agent else args.agent,
+        )
     return task, result
 
 
@@ -164,7 +166,12 @@ def _render(args: argparse.Namespace) -> int:
     check_media_path(args.out)
     task = get_task(args.task)
     start = time.perf_counter()
-    with AgentProcess(args.agent, task_spec(task), limits=_limits(args), isolation=args.isolation) as agent:
+    with (
+        agent_file(args.agent) as path,
+        AgentProcess(
+            path, task_spec(task), limits=limits_from_args(args), isolation=args.isolation, where=str(args.agent)
+        ) as agent,
+    ):
         frames = render_kicks(
             task,
             agent,
@@ -254,36 +261,8 @@ def _diagnose(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_sandbox_options(parser: argparse.ArgumentParser) -> None:
-    """The agent process's isolation and limits (docs/security.md)."""
-    from football_bench.evaluation.limits import Limits
-
-    d = Limits()
-    group = parser.add_argument_group("agent process (the agent file runs sandboxed in its own process)")
-    group.add_argument(
-        "--isolation",
-        choices=["auto", "sandbox", "process"],
-        default="auto",
-        help="sandbox: bubblewrap namespaces; process: a plain child process; auto: the sandbox where it runs",
-    )
-    group.add_argument(
-        "--time-limit",
-        type=float,
-        default=d.time_limit_s,
-        help=f"seconds for the whole run (default {d.time_limit_s:g})",
-    )
-    group.add_argument(
-        "--batch-timeout",
-        type=float,
-        default=d.batch_timeout_s,
-        help=f"seconds for one `act` call or for loading the agent (default {d.batch_timeout_s:g})",
-    )
-    group.add_argument(
-        "--memory-limit", type=int, default=d.memory_limit_mb, help=f"MB of address space (default {d.memory_limit_mb})"
-    )
-
-
 def build_parser() -> argparse.ArgumentParser:
+    tasks = list(TASKS)
     parser = argparse.ArgumentParser(
         prog="football-bench",
         description="MuJoCo football-kick benchmark for immediate-return reinforcement learning.",
@@ -300,33 +279,33 @@ def build_parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="check in seconds that an agent file follows the submission contract")
     validate.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
-    validate.add_argument("--task", choices=[*TASK_CHOICES, "all"], default="all")
-    _add_sandbox_options(validate)
+    validate.add_argument("--task", choices=[*tasks, "all"], default="all")
+    add_agent_process_options(validate)
     validate.set_defaults(run=_validate)
 
     ev = sub.add_parser("evaluate", help="evaluate an agent file under SPEC §7 (Re, t_a, R_r, R_r@50)")
-    ev.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
-    ev.add_argument("--task", choices=[*TASK_CHOICES, "all"], default="all")
-    ev.add_argument("--out", type=Path, help="result JSON to write (with --task all: OUT.pass.json and OUT.chip.json)")
+    ev.add_argument("agent", type=Path, help="a Python file that defines `class Agent` (or a run's policy.pt)")
+    ev.add_argument("--task", choices=[*tasks, "all"], default="all")
+    ev.add_argument("--out", type=Path, help="result JSON to write (with --task all: OUT.<task>.json for each task)")
     ev.add_argument("--engine", choices=["fast", "mujoco"], default="fast", help="simulator engine (default fast)")
     ev.add_argument("--hidden", action="store_true", help="evaluate on the hidden seed (verified runs)")
     ev.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
     ev.add_argument("--batch", type=int, default=1000, help="observations per `act` call (default 1000)")
     ev.add_argument("--plots", type=Path, help="also write landing and reliability plots into this folder")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
-    _add_sandbox_options(ev)
+    add_agent_process_options(ev)
     ev.set_defaults(run=_evaluate)
 
     tr = sub.add_parser(
         "train", help="train a learning agent (IRRL or an SB3 baseline) with validation, checkpoints and curves"
     )
     tr.add_argument("algorithm", choices=TRAINABLE)
-    tr.add_argument("--task", choices=TASK_CHOICES, required=True)
+    tr.add_argument("--task", choices=tasks, required=True)
     tr.add_argument(
         "--setting",
         choices=["fast", "paper", "scratch"],
         default="fast",
-        help="IRRL's config (default fast; scratch: Chip-v0's fast setting without its start agent)",
+        help="IRRL's config (default fast; scratch: the fast setting without its start agent, where a task has it)",
     )
     tr.add_argument("--config", type=Path, help="a TOML config instead of the default one")
     tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>[-<setting>]-seed<seed>)")
@@ -348,21 +327,21 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--report", type=Path, help="markdown report (default docs/results.md for full, OUT/results.md)")
     rp.add_argument("--jobs", type=int, default=1, help="training runs at once, the cores shared among them")
     rp.add_argument("--algorithms", nargs="+", choices=REPRODUCED, help="a subset (default all)")
-    rp.add_argument("--task", choices=[*TASK_CHOICES, "all"], default="all")
+    rp.add_argument("--task", choices=[*tasks, "all"], default="all")
     rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")
     rp.add_argument("--report-only", action="store_true", help="train nothing; report the runs finished so far")
     rp.set_defaults(run=_reproduce)
 
     rd = sub.add_parser("render", help="render an agent's kick(s) off-screen to .mp4, .gif or .png")
     rd.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
-    rd.add_argument("--task", choices=TASK_CHOICES, required=True)
+    rd.add_argument("--task", choices=tasks, required=True)
     rd.add_argument("--seed", type=int, default=0, help="draws the state(s) and the flight parameters")
     rd.add_argument("--out", type=Path, required=True, help="kick.mp4, kick.gif or kick.png (the last frame)")
     rd.add_argument("--states", type=int, default=1, help="several kicks tiled in a montage")
     rd.add_argument("--camera", choices=["side", "behind", "top"], default="side")
     rd.add_argument("--width", type=int, default=640)
     rd.add_argument("--height", type=int, default=480)
-    _add_sandbox_options(rd)
+    add_agent_process_options(rd)
     rd.set_defaults(run=_render)
 
     sm = sub.add_parser(
@@ -375,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
     lb = sub.add_parser("leaderboard", help="build the leaderboard, or verify an agent on the hidden seed")
     lb.add_argument("action", choices=["build", "verify", "register-seed"])
     lb.add_argument("agent", type=Path, nargs="?", help="with verify: the agent file")
-    lb.add_argument("--task", choices=[*TASK_CHOICES, "all"], default="all")
+    lb.add_argument("--task", choices=[*tasks, "all"], default="all")
     lb.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
     lb.add_argument("--batch", type=int, default=1000)
     lb.add_argument("--from", dest="from_url", metavar="URL", help="with build: first mirror a service's entries")
@@ -386,7 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument(
         "--allow-unsandboxed", action="store_true", help="with verify: accept an agent run without bubblewrap"
     )
-    _add_sandbox_options(lb)
+    add_agent_process_options(lb)
     lb.set_defaults(run=_leaderboard)
 
     dg = sub.add_parser(

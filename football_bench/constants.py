@@ -1,4 +1,4 @@
-"""Names and paths of the MJCF assets, in one place (the menagerie convention).
+"""Names and paths of the shared MJCF assets (the menagerie convention); each task names its own scene.
 
 The scenes live in the repository's ``assets/`` and ship inside the package as
 ``football_bench.assets`` (``pyproject.toml`` maps the folder), so they are found with
@@ -26,17 +26,11 @@ ASSETS_DIR: Path = Path(str(resources.files("football_bench.assets")))
 
 BALL_XML: Path = ASSETS_DIR / "ball.xml"
 SCENE_FLIGHT_XML: Path = ASSETS_DIR / "scene_flight.xml"
-SCENE_PASS_XML: Path = ASSETS_DIR / "scene_pass.xml"
-SCENE_CHIP_XML: Path = ASSETS_DIR / "scene_chip.xml"
-SCENE_SHOT_XML: Path = ASSETS_DIR / "scene_shot.xml"
 
 BALL_PART_BODY: str = "ball"
 """The ball's body inside ``ball.xml``; copies attached by the engine are prefixed ``ball<i>/``."""
 BALL_BODY: str = "ball/ball"
 """The ball's body in the scene files (attached with prefix ``ball/``)."""
 BALL_GEOM: str = "ball/ball"
-RUNNER_BODY: str = "runner/runner"
-WALL_BODY: str = "wall/wall"
-KEEPER_BODY: str = "keeper/keeper"
 GOAL_BODY: str = "goal/goal"
 PITCH_BODY: str = "pitch/pitch"

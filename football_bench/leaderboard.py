@@ -28,7 +28,6 @@ from typing import Any
 
 import numpy as np
 
-from football_bench import BENCHMARK_VERSION
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.harness import metrics_from_outcomes, rate_summary
 from football_bench.evaluation.protocol import (
@@ -40,8 +39,6 @@ from football_bench.evaluation.protocol import (
     PUBLIC,
     hidden_seed,
     hidden_seed_path,
-    reliability_labels,
-    reliability_states,
 )
 from football_bench.evaluation.results import ResultFileError, read_result, write_result
 from football_bench.evaluation.signing import (
@@ -55,10 +52,10 @@ from football_bench.evaluation.signing import (
     write_public_key,
 )
 from football_bench.evaluation.stats import wilson_interval
-from football_bench.tasks import ACTION_DIM, Task, get_task
+from football_bench.tasks import ACTION_DIM, TASKS, Task, get_task
+from football_bench.version import BENCHMARK_VERSION
 
 LEADERBOARD_DIR = REPO_ROOT / "leaderboard"
-TASK_IDS = ("Pass-v0", "Chip-v0", "Shot-v0")
 
 
 class SubmitError(ValueError):
@@ -141,13 +138,13 @@ def _check_figures(doc: dict[str, Any]) -> None:
     """A self-reported result's metrics must follow from its per-state outcomes; a verified one's
     (which holds aggregates only) must at least agree with themselves."""
     task = get_task(doc["task"]["id"])
-    metrics, labels = doc["metrics"], reliability_labels(task)
+    metrics, labels = doc["metrics"], list(task.reliability_labels)
     per_state = doc.get("per_state")
     if per_state is not None:
         test, rel, r50 = per_state["test"], per_state["reliability"], per_state["r50"]
         if {len(test[k]) for k in ("success", "reward", "t_s", "event")} != {N_TEST}:
             raise SubmitError(f"its per-state test outcomes are not {N_TEST} of each kind.")
-        if not _close(rel["states"], reliability_states(task).tolist()):
+        if not _close(rel["states"], task.reliability_states().tolist()):
             raise SubmitError(f"its reliability states are not {task.id}'s.")
         if len(rel["successes"]) != len(labels) or len(r50["successes"]) != N_R50_STATES:
             raise SubmitError("its reliability or R_r@50 outcomes have the wrong number of states.")
@@ -364,11 +361,11 @@ HEADERS = ["rank", "agent", "category", "Re % [95 % CI]", "R_r mean %", "R_r wor
 def _tables(root: Path) -> Iterator[tuple[str, bool, list[dict[str, Any]]]]:
     """The non-empty tables: for each task, verified entries first, then self-reported ones."""
     found = entries(root, _report_refused)
-    for task_id in TASK_IDS:
+    for task in TASKS.values():
         for verified in (True, False):
-            rows = ranked(task_id, verified, root, found)
+            rows = ranked(task.id, verified, root, found)
             if rows:
-                yield task_id, verified, rows
+                yield task.id, verified, rows
 
 
 def build_markdown(root: Path | None = None) -> str:
@@ -445,7 +442,7 @@ def build_site(root: Path | None = None, media: Path | None = None) -> str:
     ]
     for task_id, verified, rows in _tables(root):
         label = "verified" if verified else "self-reported"
-        table_id = f"{task_id.split('-')[0].lower()}-{'verified' if verified else 'self'}"
+        table_id = f"{get_task(task_id).name}-{'verified' if verified else 'self'}"
         parts.append(f"<h2>{html.escape(task_id)} — {label}</h2>")
         parts.append(
             f'<table class="board" id="{table_id}"><thead><tr>'

@@ -1,10 +1,10 @@
 """Off-screen renders of kicks: MuJoCo's renderer through EGL (GPU or Mesa's software EGL),
 with OSMesa as the fallback.
 
-The scene files are what is drawn. A task state places the runner or the wall (mocap
-bodies); the ball follows the engine's recorded trajectory, spinning with its decaying spin,
-with a fading trail; the runner runs during a pass. An overlay names the task, the state,
-the outcome, delta and the flight time.
+The scene files are what is drawn. The task places its scene's moving (mocap) bodies for a
+state and flight time (``Task.scene_poses``); the ball follows the engine's recorded
+trajectory, spinning with its decaying spin, with a fading trail. An overlay names the task,
+the state, the outcome, delta and the flight time.
 """
 
 from __future__ import annotations
@@ -122,9 +122,7 @@ def kicks_from_outcome(
         track = tracks[i][tracks[i][:, 0] < t_f]
         track = np.vstack([track, [[t_f, *outcome.end_pos_m[i, 0]]]])
         verdict = "SUCCESS" if outcome.success[i, 0] else "miss"
-        state_text = ", ".join(
-            f"{n}={v:.1f}" for n, v in zip(task.obs_names, state, strict=True) if n not in ("z0", "z_w")
-        )
+        state_text = ", ".join(f"{n}={v:.1f}" for n, v in zip(task.obs_names, state, strict=True) if n != "z0")
         kicks.append(
             Kick(
                 state,
@@ -152,22 +150,29 @@ class SceneRenderer:
         self.renderer, self.backend = _open_renderer(self.model, width, height)
         ball = self.model.body(K.BALL_BODY)
         self._ball_qpos = self.model.jnt_qposadr[ball.jntadr[0]]
-        self._mocap = {
-            name: self.model.body_mocapid[self.model.body(name).id]
-            for name in (K.RUNNER_BODY, K.WALL_BODY)
-            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
-        }
 
     def close(self) -> None:
         self.renderer.close()
 
-    def place(self, state: np.ndarray, ball_m: np.ndarray, t_s: float, quat: np.ndarray | None = None) -> None:
-        """Set the task parts for ``state`` at flight time ``t_s`` and the ball centre at ``ball_m``."""
+    def _mocap(self, body: str) -> int:
+        """The mocap index of the scene's body ``body``, or a ``ValueError`` saying the scene lacks it."""
+        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if body_id < 0 or self.model.body_mocapid[body_id] < 0:
+            raise ValueError(
+                f"{self.task.id} poses the body {body!r}, which is no mocap body of its scene "
+                f'{self.task.scene_xml.name}; give the scene that body (mocap="true") or pose another.'
+            )
+        return int(self.model.body_mocapid[body_id])
+
+    def place(
+        self, state: np.ndarray, ball_m: np.ndarray, t_s: float, end_m: np.ndarray, quat: np.ndarray | None = None
+    ) -> None:
+        """Pose the task's moving bodies for ``state`` at flight time ``t_s`` of a flight that ends at ``end_m``,
+        and put the ball centre at ``ball_m``."""
         d = self.data
-        if K.RUNNER_BODY in self._mocap:
-            d.mocap_pos[self._mocap[K.RUNNER_BODY]] = [state[3] * t_s, state[4] * t_s, 0.0]
-        if K.WALL_BODY in self._mocap:
-            d.mocap_pos[self._mocap[K.WALL_BODY]] = [state[4], state[5], 0.0]
+        for body, pose in self.task.scene_poses(state, t_s, end_m).items():
+            mocap = self._mocap(body)
+            d.mocap_pos[mocap], d.mocap_quat[mocap] = pose.pos, pose.quat
         d.qpos[self._ball_qpos : self._ball_qpos + 3] = ball_m
         d.qpos[self._ball_qpos + 3 : self._ball_qpos + 7] = [1, 0, 0, 0] if quat is None else quat
         mujoco.mj_forward(self.model, d)
@@ -234,7 +239,7 @@ def kick_clip(
     for i in range(len(times) - 1 if last_only else 0, len(times)):
         t = times[i]
         tf = min(t, t_end)
-        renderer.place(kick.state, positions[i], tf, _ball_quat(kick.spin0, tf))
+        renderer.place(kick.state, positions[i], tf, track[-1, 1:4], _ball_quat(kick.spin0, tf))
         trail = positions[max(0, i - TRAIL) : i]
         frame = renderer.frame(cam, trail if len(trail) else None)
         time_line = f"t = {tf:.2f} s" + ("  (end)" if t >= t_end else "")
@@ -330,7 +335,7 @@ def env_frames(task: Task, kick: dict[str, Any] | None, state: np.ndarray, last_
     renderer = _RENDERERS.get(task.name) or _RENDERERS.setdefault(task.name, SceneRenderer(task))
     if kick is None:
         s = np.asarray(state, dtype=float)
-        renderer.place(s, s[:3] + [0, 0, C.NOMINAL_RADIUS_M], 0.0)
+        renderer.place(s, s[:3] + [0, 0, C.NOMINAL_RADIUS_M], 0.0, s[:3])
         return [renderer.frame(camera_for("side", s[:3], s[:3] + [0, 10, 0]))]
     from football_bench.tasks import action_to_kick
 

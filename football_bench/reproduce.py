@@ -1,6 +1,6 @@
 """``football-bench reproduce``: the paper's comparison regenerated over training seeds.
 
-Trains IRRL, its K = 1 ablation and every SB3 baseline on both tasks over several seeds, each
+Trains IRRL, its K = 1 ablation and every SB3 baseline on every task over several seeds, each
 run a ``football-bench train`` child process (its CPU time and peak memory measured by the OS),
 evaluates every trained policy through the submission contract on the public seed, and
 writes a report: per-task tables (statistics over training seeds, never over evaluation
@@ -27,20 +27,17 @@ import numpy as np
 from scipy import stats
 
 from football_bench.algorithms import REPRODUCED
+from football_bench.algorithms.config import irrl_settings
+from football_bench.algorithms.run_agent import agent_file
 from football_bench.constants import REPO_ROOT as REPO
 from football_bench.evaluation import PUBLIC, evaluate_file, read_result, write_result
-from football_bench.tasks import get_task
+from football_bench.evaluation.report import NO_PAPER
+from football_bench.tasks import TASKS, get_task
 
 ALGORITHMS = REPRODUCED
-TASKS = ("pass", "chip", "shot")
 CEILING_RESULTS = REPO / "leaderboard" / "entries" / "{task}" / "planner.self.json"
 """The model-based ceiling of the report: its self-reported leaderboard entry (public seed)."""
 BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
-PAPER = {
-    "pass": {"irrl": (98.2, 100.0, 0.0483), "ddpg": (79.3, 84.88, 0.0484), "ppo": (80.5, 96.88, 0.074)},
-    "chip": {"irrl": (97.7, 99.33, None), "ddpg": (91.1, 96.17, None), "ppo": (24.1, None, None)},
-}
-"""The paper's Re [%], R_r mean [%] and t_a [s/m] (SPEC §7)."""
 PAPER_TABLE5 = {"irrl": (2359, 4682), "ddpg": (3342, 6243), "ppo": (2408, 5455)}
 """Table 5: computing time of 300k steps [s] and network weights [KB]."""
 
@@ -70,8 +67,15 @@ figures are not results). full: the paper's budget of 300k training states per r
 
 VARIANT_FLAGS = {"": [], "scratch": ["--setting", "scratch"], "k1": ["--k", "1"], "target": ["--target-networks"]}
 """``train`` flags of each variant of a reproduced algorithm (``irrl-k1``: ``irrl`` with ``--k 1``)."""
-VARIANT_TASKS = {"scratch": ("chip",)}
-"""The tasks a variant exists for, where not all (Pass-v0's IRRL starts at random already)."""
+VARIANT_SETTINGS = {"scratch": "scratch"}
+"""The IRRL config setting each variant trains with, where not ``fast``."""
+
+
+def trains_on(algorithm: str, task: str) -> bool:
+    """Whether ``reproduce`` trains ``algorithm`` on ``task``: a baseline on every task, IRRL and its variants
+    where the task has the IRRL config they start from (``irrl-scratch``: ``irrl_<task>_scratch.toml``)."""
+    base, _, variant = algorithm.partition("-")
+    return base != "irrl" or VARIANT_SETTINGS.get(variant, "fast") in irrl_settings(task)
 
 
 @dataclass(frozen=True)
@@ -97,13 +101,7 @@ class Run:
 
 def plan(budget: Budget, algorithms: tuple[str, ...], tasks: tuple[str, ...]) -> list[Run]:
     """Seed-major order: the first seed of everything finishes first."""
-    return [
-        Run(a, t, s)
-        for s in budget.seeds
-        for t in tasks
-        for a in algorithms
-        if t in VARIANT_TASKS.get(a.partition("-")[2], TASKS)
-    ]
+    return [Run(a, t, s) for s in budget.seeds for t in tasks for a in algorithms if trains_on(a, t)]
 
 
 def _trained(run_dir: Path) -> bool:
@@ -138,7 +136,9 @@ def _evaluated(run: Run, run_dir: Path, failed: list[str]) -> dict[str, Any] | N
     """Score the run's ``policy.pt`` on the public seed into ``result.json``; a failure is logged and listed."""
     try:
         task = get_task(run.task)
-        result = evaluate_file(run_dir / "policy.pt", task, seed=PUBLIC)
+        policy = run_dir / "policy.pt"
+        with agent_file(policy) as path:
+            result = evaluate_file(path, task, seed=PUBLIC, where=str(policy), source=policy)
         write_result(result.doc, run_dir / "result.json")
         return result.doc
     except Exception as exc:
@@ -280,13 +280,12 @@ def _row(algorithm: str, records: list[RunRecord]) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
-def _paper_row(algorithm: str, task: str) -> str | None:
-    paper = PAPER[task].get(algorithm)
-    if paper is None:
-        return None
-    re, rr, ta = paper
+def _paper_row(algorithm: str, figures: dict[str, float | None]) -> str:
+    """The paper's figures (``Task.paper``) of ``algorithm`` as a row of the report's table."""
+    re, rr, ta = (figures[k] for k in ("Re", "R_r", "t_a"))
     seconds, kb = PAPER_TABLE5[algorithm]
-    cells = [f"paper: {algorithm}", "", "300,000", "", _fmt(re, unit=" %"), _fmt(rr, ".2f", " %"), "", _fmt(ta, ".4f")]
+    cells = [f"paper: {algorithm}", "", "300,000", "", _fmt(None if re is None else 100 * re, unit=" %")]
+    cells += [_fmt(None if rr is None else 100 * rr, ".2f", " %"), "", _fmt(ta, ".4f")]
     cells += ["", "", f"{seconds:,} s (6 cores + GPU)", "", "", f"{kb:,} KB"]
     return "| " + " | ".join(cells) + " |"
 
@@ -369,12 +368,12 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
         for algorithm in ALGORITHMS:
             if algorithm in by_algorithm:
                 lines.append(_row(algorithm, by_algorithm[algorithm]))
-        for algorithm in ("irrl", "ddpg", "ppo"):
-            paper = _paper_row(algorithm, task)
-            if paper:
-                lines.append(paper)
+        paper = get_task(task).paper
+        lines += [_paper_row(label.lower(), figures) for label, figures in (paper or {}).items()]
         if ceiling is not None:
             lines.append(f"| model-based ceiling (`agents/planner.py`) | | | | {100 * ceiling:.1f} % |" + " |" * 9)
+        if paper is None:
+            lines += ["", f"{NO_PAPER.capitalize()}."]
         plot = media_dir / f"reproduce_{budget.name}_{task}.png"
         title = f"{task_id}: validation Re over training seeds ({budget.name} budget)"
         plot_curves({a: by_algorithm[a] for a in ALGORITHMS if a in by_algorithm}, ceiling, plot, title)
@@ -407,7 +406,7 @@ def reproduce(
     report_path: Path | None = None,
     jobs: int = 1,
     algorithms: tuple[str, ...] | None = None,
-    tasks: tuple[str, ...] = TASKS,
+    tasks: tuple[str, ...] | None = None,
     seeds: tuple[int, ...] | None = None,
     report_only: bool = False,
 ) -> tuple[Path, list[str]]:
@@ -418,7 +417,7 @@ def reproduce(
     out = out or (REPO / "results" / "reproduce-full" if budget == "full" else REPO / "runs" / "reproduce-smoke")
     report_path = report_path or (REPO / "docs" / "results.md" if budget == "full" else out / "results.md")
     media_dir = REPO / "docs" / "media" if report_path == REPO / "docs" / "results.md" else report_path.parent
-    runs = plan(b, algorithms or ALGORITHMS, tasks)
+    runs = plan(b, algorithms or ALGORITHMS, tasks or tuple(TASKS))
     failed: list[str] = []
     if not report_only:
         out.mkdir(parents=True, exist_ok=True)
@@ -436,4 +435,4 @@ def reproduce(
     return report_path, failed
 
 
-__all__ = ["ALGORITHMS", "BUDGETS", "TASKS", "Budget", "Run", "iqm_interval", "reproduce"]
+__all__ = ["ALGORITHMS", "BUDGETS", "Budget", "Run", "iqm_interval", "reproduce", "trains_on"]

@@ -10,6 +10,7 @@ and the full reproduction's runs over training seeds (``results/reproduce-full/r
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 import sys
@@ -20,10 +21,9 @@ from typing import Any
 import numpy as np
 
 from football_bench.constants import REPO_ROOT
-from football_bench.evaluation.paper import PAPER
 from football_bench.evaluation.protocol import N_TEST, PUBLIC
 from football_bench.reproduce import BUDGETS, Run, RunRecord, iqm_interval
-from football_bench.tasks import get_task
+from football_bench.tasks import TASKS, get_task
 
 DOC = REPO_ROOT / "docs" / "results.md"
 ENTRIES = REPO_ROOT / "leaderboard" / "entries"
@@ -51,15 +51,15 @@ VARIANTS: list[tuple[str, str]] = [
     ("irrl-scratch", "from the random initialization: no start agent, no hold, no mirror fold, constant rates"),
 ]
 """Ablation rows: reproduced variant and what it changes."""
-SIDE_BINS = np.arange(-20.0, 20.1, 5.0)
-SIDE_ROWS: list[tuple[str, str]] = [
-    ("entry:irrl", "IRRL (reference agent)"),
-    ("run:irrl-scratch-chip-seed0", "IRRL from scratch (seed 0)"),
-    ("entry:planner", "model-based ceiling"),
-    ("entry:planner-reward", "model-based reward ceiling"),
-    ("entry:curl", "curl (IRRL's start)"),
+BREAKDOWN_ROWS: list[tuple[str, str, str]] = [
+    ("entry", "irrl", "IRRL (reference agent)"),
+    ("run", "irrl-scratch", "IRRL from scratch (seed 0)"),
+    ("entry", "planner", "model-based ceiling"),
+    ("entry", "planner-reward", "model-based reward ceiling"),
+    ("entry", "curl", "curl (IRRL's start)"),
 ]
-"""Rows of the Chip-v0 side-state table: a self-reported entry or a reproduction run, and its label."""
+"""Rows of a task's state-breakdown table (``Task.breakdown``): the task's self-reported entry of an agent, or
+seed 0 of an algorithm's reproduction run; rows without a result are left out."""
 
 
 def _json(path: Path) -> dict[str, Any] | None:
@@ -116,7 +116,7 @@ def headline(task: str) -> str:
             f"{m['mean_reward']:.3f}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
-    for algorithm, paper in PAPER[task].items():
+    for algorithm, paper in (get_task(task).paper or {}).items():
         rr = "—" if paper["R_r"] is None else f"{100 * paper['R_r']:.2f} %"
         ta = "—" if paper["t_a"] is None else f"{paper['t_a']:.4f}"
         cells = [f"paper: {algorithm}", "300,000", f"{_pct(paper['Re'])} %", "", "", rr, "", "", ta, ""]
@@ -131,7 +131,7 @@ def ablations() -> str:
         "| R_r mean / worst | t_a [s/m] | training wall time |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for task in ("pass", "chip"):
+    for task in TASKS:
         base = {r.run.seed: r.result["metrics"]["Re"] for r in _seeds(task, "irrl")}
         for algorithm, label in VARIANTS:
             records = _seeds(task, algorithm)
@@ -154,47 +154,55 @@ def ablations() -> str:
     return "\n".join(lines)
 
 
-def side_states() -> str:
-    """Chip-v0's side states (dr = 1 or 3) by the ball's x in the frame mirrored to dr = 1 (x < 0: the edge
-    it must pass is the wall's outer one, away from the goal): test states per bin, each agent's success rate."""
-    task = get_task("chip")
-    states = task.sample_states(PUBLIC.streams(task)["test_states"], N_TEST)
-    side = states[:, 3] != 2
-    x = np.where(states[:, 3] == 1, states[:, 0], -states[:, 0])[side]
-    bins = np.digitize(x, SIDE_BINS[1:-1])
+def breakdown(task: str) -> str:
+    """The task's test states broken down by its figure (``Task.breakdown``), in bins: test states per bin
+    and each agent's success rate there."""
+    t = get_task(task)
+    states = t.sample_states(PUBLIC.streams(t)["test_states"], N_TEST)
+    split = t.breakdown(states)
+    kept = ~np.isnan(split.values)
+    bins = np.digitize(split.values[kept], split.edges[1:-1])
+    n_bins = len(split.edges) - 1
     lines = [
-        "| side states (dr 1 or 3), x from | " + " | ".join(f"{b:.0f}" for b in SIDE_BINS[:-1]) + " |",
-        "|---|" + "---|" * (len(SIDE_BINS) - 1),
-        "| test states | " + " | ".join(str(int(np.sum(bins == i))) for i in range(len(SIDE_BINS) - 1)) + " |",
+        f"| {split.label} | " + " | ".join(f"{b:.0f}" for b in split.edges[:-1]) + " |",
+        "|---|" + "---|" * n_bins,
+        "| test states | " + " | ".join(str(int(np.sum(bins == i))) for i in range(n_bins)) + " |",
     ]
-    for source, label in SIDE_ROWS:
-        kind, name = source.split(":")
-        path = ENTRIES / "chip" / f"{name}.self.json" if kind == "entry" else RUNS / name / "result.json"
+    for kind, name, label in BREAKDOWN_ROWS:
+        path = (
+            ENTRIES / task / f"{name}.self.json" if kind == "entry" else RUNS / Run(name, task, 0).name / "result.json"
+        )
         doc = _json(path)
         if doc is None:
             continue
-        success = np.asarray(doc["per_state"]["test"]["success"], dtype=float)[side]
-        rates = [success[bins == i].mean() for i in range(len(SIDE_BINS) - 1)]
+        success = np.asarray(doc["per_state"]["test"]["success"], dtype=float)[kept]
+        rates = [success[bins == i].mean() for i in range(n_bins)]
         lines.append(f"| {label} | " + " | ".join(f"{r:.2f}" for r in rates) + " |")
     return "\n".join(lines)
 
 
-TABLES: dict[str, Callable[[], str]] = {
-    "headline-pass": lambda: headline("pass"),
-    "headline-chip": lambda: headline("chip"),
-    "ablations": ablations,
-    "side-states": side_states,
-}
+def tables() -> dict[str, Callable[[], str]]:
+    """The generated tables by block name: each task's headline (``headline-<task>``) and, where the task has
+    one, its state breakdown (``breakdown-<task>``); the ablations of every task."""
+    found: dict[str, Callable[[], str]] = {}
+    for name, task in TASKS.items():
+        found[f"headline-{name}"] = functools.partial(headline, name)
+        if task.breakdown(task.reliability_states()) is not None:
+            found[f"breakdown-{name}"] = functools.partial(breakdown, name)
+    found["ablations"] = ablations
+    return found
 
 
 def render(text: str) -> str:
     """``text`` with every table block regenerated; an unknown block name is an error."""
 
+    known = tables()
+
     def block(match: re.Match[str]) -> str:
         name = match["name"]
-        if name not in TABLES:
-            raise ValueError(f"{DOC.name}: unknown table block {name!r}; known: {', '.join(TABLES)}.")
-        return f"<!-- table:{name}:begin -->\n{TABLES[name]()}\n<!-- table:{name}:end -->"
+        if name not in known:
+            raise ValueError(f"{DOC.name}: unknown table block {name!r}; known: {', '.join(known)}.")
+        return f"<!-- table:{name}:begin -->\n{known[name]()}\n<!-- table:{name}:end -->"
 
     return BLOCK.sub(block, text)
 

@@ -18,10 +18,11 @@ from football_bench.algorithms.baselines import (
     BoxScaler,
     train_baseline,
 )
+from football_bench.algorithms.policy import policy_agent
 from football_bench.cli import main
 from football_bench.envs.gym_env import KickVectorEnv
 from football_bench.envs.sb3_vec_env import KickSb3VecEnv
-from football_bench.evaluation import load_agent, read_result, task_spec
+from football_bench.evaluation import read_result, task_spec
 from football_bench.tasks import get_task
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
@@ -29,7 +30,9 @@ pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 def tiny(algorithm: str, **kw) -> BaselineConfig:
     """A config of the algorithm's file, shrunk to seconds: small networks, few states."""
-    config = BaselineConfig.for_algorithm(algorithm, total_samples=768, eval_every_samples=256, **kw)
+    config = BaselineConfig.for_algorithm(
+        algorithm, **{"task": "pass", "total_samples": 768, "eval_every_samples": 256, **kw}
+    )
     sb3 = dict(config.sb3)
     if algorithm == "ppo":
         sb3.update(n_steps=16, batch_size=64, n_epochs=2)
@@ -100,7 +103,7 @@ def test_baseline_run_is_evaluated_through_the_contract(algorithm, tmp_path):
     assert saved["algorithm"] == algorithm and not any(k.startswith(CRITIC_PREFIXES) for k in saved["state_dict"])
     # the acting network alone acts exactly as the trained model does
     task = get_task("pass")
-    agent = load_agent(run_dir / "policy.pt", task_spec(task)).agent
+    agent = policy_agent(run_dir / "policy.pt", task_spec(task))
     states = task.sample_states(np.random.default_rng(1), 64).astype(np.float32)
     model = BaselineRun(tiny(algorithm), run_dir, resume=True, progress=False).model
     np.testing.assert_allclose(agent.act(states), model.predict(states, deterministic=True)[0], atol=1e-6)

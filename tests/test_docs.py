@@ -9,7 +9,8 @@ import pytest
 
 from football_bench import results_doc
 from football_bench.constants import REPO_ROOT
-from football_bench.reproduce import ALGORITHMS, BEGIN, BUDGETS, END, TASKS, plan, report
+from football_bench.reproduce import ALGORITHMS, BEGIN, BUDGETS, END, plan, report
+from football_bench.tasks import TASKS
 
 DOCS = [REPO_ROOT / "README.md", *sorted((REPO_ROOT / "docs").glob("*.md"))]
 LINK = re.compile(r"\]\(([^)#\s]+)(?:#[^)]*)?\)")
@@ -23,14 +24,28 @@ def doc() -> str:
 def test_results_tables_equal_their_result_files(doc):
     """Regenerating the tables from the leaderboard entries and the reproduction's runs changes nothing."""
     assert results_doc.render(doc) == doc, "stale tables: run python -m football_bench.results_doc"
-    assert set(results_doc.BLOCK.findall(doc)) == set(results_doc.TABLES)
+    blocks = set(results_doc.BLOCK.findall(doc))
+    assert blocks <= set(results_doc.tables())
+    with_entries = {p.name for p in results_doc.ENTRIES.iterdir()}
+    assert {f"headline-{t}" for t in with_entries} | {"ablations", "breakdown-chip"} <= blocks
 
 
 def test_reproduction_section_equals_its_runs(doc, tmp_path):
-    """The generated section of ``football-bench reproduce --budget full``, rebuilt from the committed runs."""
+    """The generated section of ``football-bench reproduce --budget full``, rebuilt from the committed runs of
+    the tasks it reports (a task whose runs are not in yet is added when they are, with its section)."""
     budget = BUDGETS["full"]
-    runs = plan(budget, ALGORITHMS, TASKS)
-    text = report(runs, budget, REPO_ROOT / "results" / "reproduce-full", tmp_path / "results.md", tmp_path / "media")
+    out = REPO_ROOT / "results" / "reproduce-full"
+    tasks = tuple(
+        t
+        for t in TASKS
+        if any(
+            run.task == t
+            for run in plan(budget, ALGORITHMS, tuple(TASKS))
+            if (out / "runs" / run.name / "result.json").is_file()
+        )
+    )
+    assert tasks == ("pass", "chip")
+    text = report(plan(budget, ALGORITHMS, tasks), budget, out, tmp_path / "results.md", tmp_path / "media")
     assert doc[doc.index(BEGIN) : doc.index(END) + len(END)] == text.rstrip("\n")
 
 

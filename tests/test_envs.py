@@ -11,10 +11,24 @@ from dm_env import test_utils
 from gymnasium.utils.env_checker import check_env
 
 import football_bench  # noqa: F401  (registers the ids)
+from football_bench.envs import env_id as gym_id
+from football_bench.envs import gym_env
 from football_bench.envs.dm_env_env import KickDmEnv
 from football_bench.envs.gym_env import KickVectorEnv
+from football_bench.tasks import TASKS
 
-IDS = ["football_bench/Pass-v0", "football_bench/Chip-v0"]
+IDS = [gym_id(task) for task in TASKS.values()]
+
+
+def test_every_task_has_its_id_and_its_page():
+    """The ids are registered from ``TASKS``; each env class's docstring is its task's page (``Task.doc``)."""
+    assert IDS == ["football_bench/Pass-v0", "football_bench/Chip-v0", "football_bench/Shot-v0"]
+    for task in TASKS.values():
+        env = gym.make(gym_id(task)).unwrapped
+        assert type(env).__name__ == f"{task.name.capitalize()}Env" and type(env).__doc__ == task.doc
+        assert env.task is task
+    with pytest.raises(AttributeError, match="no attribute 'ShootEnv'"):
+        gym_env.__getattr__("ShootEnv")
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -106,6 +120,11 @@ class PassDmEnvTest(test_utils.EnvironmentTestMixin, unittest.TestCase):
 class ChipDmEnvTest(test_utils.EnvironmentTestMixin, unittest.TestCase):
     def make_object_under_test(self):
         return KickDmEnv("chip", seed=0)
+
+
+class ShotDmEnvTest(test_utils.EnvironmentTestMixin, unittest.TestCase):
+    def make_object_under_test(self):
+        return KickDmEnv("shot", seed=0)
 
 
 def test_dm_env_episode_is_one_step_with_zero_discount():

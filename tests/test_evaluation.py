@@ -29,7 +29,7 @@ from football_bench.evaluation import (
     write_result,
 )
 from football_bench.evaluation import results as results_module
-from football_bench.evaluation.protocol import HIDDEN_SEED_ENV, Seed, reliability_states
+from football_bench.evaluation.protocol import HIDDEN_SEED_ENV, Seed
 from football_bench.tasks import get_task, kick_to_action
 
 AGENTS = AGENTS_DIR
@@ -49,6 +49,7 @@ def test_official_test_states_are_pinned():
     for name, first in [
         ("pass", [-22.2326317103, 17.2924762844, 0.0, -1.005319059, 7.0525030622]),
         ("chip", [-18.9347277596, -16.7621866498, 0.0, 1.0, -12.0263523225, -10.6464674277, 1.2]),
+        ("shot", [-9.7211082787, -22.4334921111, 0.0, 0.6587258595]),
     ]:
         task = get_task(name)
         states = task.sample_states(PUBLIC.streams(task)["test_states"], 1000)
@@ -56,12 +57,32 @@ def test_official_test_states_are_pinned():
 
 
 def test_reliability_states_follow_the_spec():
-    chip = reliability_states(get_task("chip"))
+    chip = get_task("chip").reliability_states()
     wall = chip[0, 4:6]
     assert np.linalg.norm(wall - [-10, -20]) == pytest.approx(9.15)
     assert wall[0] / wall[1] == pytest.approx(0.5)  # on the line from (-10, -20) to the goal
     assert chip[:, 3].tolist() == [1, 2, 3]
-    assert reliability_states(get_task("pass"))[:, 3:].tolist() == [[6, 0], [-6, 0], [0, 6], [0, -6]]
+    assert get_task("pass").reliability_states()[:, 3:].tolist() == [[6, 0], [-6, 0], [0, 6], [0, -6]]
+    shot = get_task("shot").reliability_states()
+    assert shot.tolist() == [[0, -20, 0, 0], [-12, -22, 0, -0.5], [12, -25, 0, 1]]
+
+
+@pytest.mark.parametrize(
+    ("name", "key", "labels"),
+    [
+        ("pass", 1, ("runner +x", "runner -x", "runner +y", "runner -y")),
+        ("chip", 2, ("dr=1 (-x side)", "dr=2 (over)", "dr=3 (+x side)")),
+        ("shot", 3, ("(0, -20) keeper 0", "(-12, -22) keeper -0.5", "(12, -25) keeper 1")),
+    ],
+)
+def test_each_task_keeps_its_seed_key_and_reliability_labels(name, key, labels):
+    """The keys of the evaluation streams and the labels of the results are fixed forever: a task's key
+    seeds exactly the streams it did (the test states pinned above depend on it)."""
+    task = get_task(name)
+    assert (task.seed_key, task.reliability_labels) == (key, labels)
+    streams = PUBLIC.streams(task)
+    expected = np.random.default_rng(np.random.SeedSequence([2023, key]).spawn(6)[1]).random(3)
+    np.testing.assert_array_equal(streams["test_flights"].random(3), expected)
 
 
 @pytest.mark.parametrize("agent_file", ["random.py", "heuristic.py"])

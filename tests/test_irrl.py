@@ -14,15 +14,15 @@ import numpy as np
 import pytest
 import torch
 
-from football_bench import kicks
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
 from football_bench.algorithms.networks import Actor, ball_head
+from football_bench.algorithms.policy import policy_agent
 from football_bench.algorithms.problem import TaskProblem
 from football_bench.algorithms.train import train_irrl, validate
 from football_bench.cli import main
-from football_bench.evaluation.contract import load_agent, task_spec
+from football_bench.evaluation.contract import task_spec
 from football_bench.kicks import CurlAgent
-from football_bench.tasks import action_to_kick, get_task, kick_to_action, mirror_actions
+from football_bench.tasks import action_to_kick, chip_v0, get_task, kick_to_action, mirror_actions
 
 
 class NoisyTarget:
@@ -222,15 +222,15 @@ def test_the_actor_starts_from_an_agent_and_is_held_while_the_critic_learns(tmp_
 def test_a_run_records_its_start_agent_and_refuses_a_missing_one(tmp_path):
     summary = train_irrl(tiny_chip_config(total_samples=512), tmp_path / "run", progress=False)
     start = json.loads((tmp_path / "run" / "start_agent.json").read_text())
-    assert start["file"] == "curl"  # a kick law of the library, by name
-    assert start["sha256"] == hashlib.sha256(Path(kicks.__file__).read_bytes()).hexdigest()
+    assert start["file"] == "curl"  # a kick law of the task, by name: recorded with its module's sha256
+    assert start["sha256"] == hashlib.sha256(Path(chip_v0.__file__).read_bytes()).hexdigest()
     curl = evaluate_val(CurlAgent(task_spec(get_task("chip"))).act)
     with open(tmp_path / "run" / "curve.csv") as f:
         first = next(csv.DictReader(f))
     # The first validation point is the fitted actor's: it scores as the curl agent does, not as a random actor.
     assert start["fit_mse"] < 0.01 and curl > 0.05 and float(first["val_re"]) > 0.05
     assert summary["samples"] == 512
-    with pytest.raises(ValueError, match=r"start_agent 'agents/nope\.py': neither a kick law \(heuristic, curl\)"):
+    with pytest.raises(ValueError, match=r"'agents/nope\.py': neither a kick law of Chip-v0 \(heuristic, curl\)"):
         train_irrl(tiny_chip_config(start_agent="agents/nope.py"), tmp_path / "nope", progress=False)
 
 
@@ -308,7 +308,7 @@ def test_a_mirror_learner_is_one_policy_for_both_sides(tmp_path):
     mirrored[:, 3] = 4.0 - states[:, 3]
     side = states[:, 3] != 2
     np.testing.assert_array_equal(learner.act(mirrored)[side], mirror_actions(learner.act(states))[side])
-    agent = load_agent(tmp_path / "run" / "policy.pt", task_spec(get_task("chip"))).agent
+    agent = policy_agent(tmp_path / "run" / "policy.pt", task_spec(get_task("chip")))
     np.testing.assert_allclose(agent.act(states), learner.act(states), atol=1e-6)
     with pytest.raises(ValueError, match="Pass-v0 has no mirror fold"):
         IRRL(tiny_pass_config(mirror=True), TaskProblem("pass")).iteration()

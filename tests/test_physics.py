@@ -20,6 +20,7 @@ from football_bench.physics import (
     make_engine,
 )
 from football_bench.physics import constants as C
+from football_bench.tasks import TASKS, get_task
 from tests.conftest import kick
 
 ORIGIN = np.zeros((1, 3))
@@ -262,7 +263,7 @@ def test_mujoco_callback_is_restored_and_other_models_untouched(mujoco_engine):
         mujoco.set_mjcb_passive(None)
 
 
-@pytest.mark.parametrize("scene", [K.SCENE_PASS_XML, K.SCENE_CHIP_XML, K.SCENE_FLIGHT_XML])
+@pytest.mark.parametrize("scene", [*(t.scene_xml for t in TASKS.values()), K.SCENE_FLIGHT_XML], ids=lambda p: p.stem)
 def test_scenes_load_without_warnings_and_fluid_off(scene):
     model = mujoco.MjModel.from_xml_path(str(scene))
     data = mujoco.MjData(model)
@@ -275,8 +276,11 @@ def test_scenes_load_without_warnings_and_fluid_off(scene):
     assert model.geom(K.BALL_GEOM).size[0] == C.NOMINAL_RADIUS_M
 
 
-def test_engine_scene_can_be_a_task_scene():
-    engine = MujocoEngine(scene_xml=K.SCENE_CHIP_XML, batch_size=4)
-    assert engine.model.body(K.WALL_BODY) is not None
+@pytest.mark.parametrize("name", list(TASKS))
+def test_engine_scene_can_be_a_task_scene(name):
+    task = get_task(name)
+    engine = MujocoEngine(scene_xml=task.scene_xml, batch_size=4)
+    for body in task.scene_poses(task.reliability_states()[0], 0.0, np.zeros(3)):
+        assert engine.model.body(body).mocapid[0] >= 0
     r = engine.fly(np.array([[0.0, -20.0, 0.0]]), kick(20, 30), NO_SPIN, FlightParams.nominal(1))
     assert r.event[0] == Event.GROUND

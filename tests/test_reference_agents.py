@@ -12,7 +12,7 @@ from football_bench.constants import AGENTS_DIR, REPO_ROOT
 from football_bench.evaluation import AgentError, load_agent, task_spec
 from football_bench.evaluation.validate import validate_agent
 from football_bench.kicks import KICK_LAWS
-from football_bench.tasks import action_to_kick, get_task
+from football_bench.tasks import TASKS, action_to_kick, get_task
 
 TRAINED = sorted(p for task in ("pass", "chip") for p in AGENTS_DIR.glob(f"*_{task}.py"))
 """The trained reference agents, ``<algorithm>_<task>.py``."""
@@ -74,11 +74,19 @@ def test_curl_agent_curls_side_kicks_back_towards_the_goal_on_chip_only():
     curled = task.fly(states[:1], kicks[:1], rng, 200)[0].success.mean()
     straight = task.fly(states[:1], heuristic[:1], rng, 200)[0].success.mean()
     assert curled > 0.5 and straight < 0.1, (curled, straight)
-    with pytest.raises(AgentError, match="kicks Chip-v0 only, not Pass-v0"):
+    with pytest.raises(AgentError, match="Pass-v0 has no 'curl' kick law; its kick laws: heuristic"):
         load_agent(AGENTS_DIR / "curl.py", task_spec(get_task("pass")))
 
 
-@pytest.mark.parametrize(("agent", "task"), [("heuristic", "pass"), ("heuristic", "chip"), ("curl", "chip")])
+@pytest.mark.parametrize(
+    ("agent", "task"),
+    [
+        (a, t)
+        for t in TASKS
+        for a in KICK_LAWS
+        if (REPO_ROOT / "leaderboard" / "entries" / t / f"{a}.self.json").is_file()
+    ],
+)
 def test_kick_laws_are_the_agents_of_the_leaderboard_entries(agent, task):
     """``agents/heuristic.py`` and ``agents/curl.py`` are the library's kick laws: evaluated on the public seed
     they reproduce their self-reported entries' metrics exactly."""
@@ -86,3 +94,21 @@ def test_kick_laws_are_the_agents_of_the_leaderboard_entries(agent, task):
     assert isinstance(loaded.agent, KICK_LAWS[agent])
     entry = json.loads((REPO_ROOT / "leaderboard" / "entries" / task / f"{agent}.self.json").read_text())
     assert football_bench.evaluate(loaded.agent, task, progress=False).doc["metrics"] == entry["metrics"]
+
+
+@pytest.mark.parametrize("task", list(TASKS))
+@pytest.mark.parametrize("agent", ["heuristic", "random"])
+def test_untrained_reference_agents_follow_the_contract_on_every_task(agent, task):
+    assert "OK" in validate_agent(AGENTS_DIR / f"{agent}.py", task, batch=32, timing_s=0.05)
+
+
+@pytest.mark.parametrize("task", list(TASKS))
+def test_planner_plans_every_task_and_beats_the_heuristic(task):
+    """The model-based ceiling knows every task: from its heuristic start, its search only gains."""
+    t = get_task(task)
+    spec = task_spec(t)
+    states = t.reliability_states()[:1]
+    planned = load_agent(AGENTS_DIR / "planner.py", spec).agent.act(states)
+    straight = load_agent(AGENTS_DIR / "heuristic.py", spec).agent.act(states)
+    rng = np.random.default_rng(0)
+    assert t.fly(states, planned, rng, 200)[0].reward.mean() >= t.fly(states, straight, rng, 200)[0].reward.mean()

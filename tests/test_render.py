@@ -9,9 +9,11 @@ import pytest
 from football_bench.cli import main
 from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation import evaluate
+from football_bench.evaluation.contract import task_spec
+from football_bench.kicks import HeuristicAgent
 from football_bench.plots import evaluation_plots
 from football_bench.render import FPS, HOLD_S, SceneRenderer, camera_for, render_kicks
-from football_bench.tasks import get_task, kick_to_action
+from football_bench.tasks import TASKS, get_task, kick_to_action
 
 AGENTS = AGENTS_DIR
 
@@ -48,9 +50,9 @@ def test_ball_moves_in_the_image():
     renderer = SceneRenderer(task, 320, 240)
     state = np.array([0.0, -20.0, 0.0, 0.0, 0.0])
     cam = camera_for("side", state[:3], np.array([0.0, 0.0, 0.0]))
-    renderer.place(state, np.array([0.0, -20.0, 0.11]), 0.0)
+    renderer.place(state, np.array([0.0, -20.0, 0.11]), 0.0, np.zeros(3))
     first = renderer.frame(cam)
-    renderer.place(state, np.array([0.0, -2.0, 3.0]), 1.0)
+    renderer.place(state, np.array([0.0, -2.0, 3.0]), 1.0, np.zeros(3))
     last = renderer.frame(cam)
     renderer.close()
     changed_first = np.argwhere(np.abs(first.astype(int) - last.astype(int)).sum(axis=2) > 60)
@@ -100,8 +102,40 @@ def test_unknown_camera_and_output_are_refused(tmp_path, capsys):
         camera_for("drone", np.zeros(3), np.ones(3))
 
 
+def test_the_keeper_dives_in_the_render():
+    """The renderer moves the scene's keeper (mocap ``keeper/keeper``, its origin his hands' centre) as
+    Shot-v0 has him dive: standing at (x_k, 0, 1) until 0.25 s, then straight towards the ball's goal-plane
+    point until his 1 m reach covers it, rolled towards it; and he shows in the picture."""
+    task = get_task("shot")
+    renderer = SceneRenderer(task, 320, 240)
+    keeper = renderer.model.body("keeper/keeper").id
+    state, end = np.array([0.0, -20.0, 0.0, 0.5]), np.array([-3.0, 0.0, 2.0])
+    cam = camera_for("behind", state[:3], end)
+    ball = np.array([0.0, -20.0, 0.11])  # the ball stays put: only the keeper moves between the frames
+    renderer.place(state, ball, 0.25, end)
+    np.testing.assert_allclose(renderer.data.xpos[keeper], [0.5, 0.0, 1.0])
+    standing = renderer.frame(cam)
+    renderer.place(state, ball, 0.5, end)
+    offset = end - [0.5, 0.0, 1.0]
+    np.testing.assert_allclose(renderer.data.xpos[keeper], [0.5, 0.0, 1.0] + 1.0 * offset / np.linalg.norm(offset))
+    renderer.place(state, ball, 3.0, end)
+    assert np.linalg.norm(renderer.data.xpos[keeper] - end) == pytest.approx(1.0)
+    up = renderer.data.xmat[keeper].reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(up, offset / np.linalg.norm(offset), atol=1e-9)  # rolled towards the ball
+    dived = renderer.frame(cam)
+    renderer.close()
+    assert (np.abs(standing.astype(int) - dived.astype(int)).sum(axis=2) > 60).sum() > 200
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_every_task_renders(name, tmp_path):
+    task = get_task(name)
+    frames = render_kicks(task, HeuristicAgent(task_spec(task)), "heuristic", seed=1, width=160, height=120)
+    assert len(frames) > 10 and frames[-1].std() > 5
+
+
 def test_evaluation_plots(tmp_path):
-    for name in ("pass", "chip"):
+    for name in TASKS:
         result = evaluate(Chipper(), name, progress=False)
         paths = evaluation_plots(get_task(name), result, tmp_path)
         for p in paths:
@@ -119,7 +153,7 @@ def test_osmesa_backend_renders_too():
         "from football_bench.render import SceneRenderer, camera_for\n"
         "from football_bench.tasks import get_task\n"
         "r = SceneRenderer(get_task('pass'), 160, 120)\n"
-        "r.place(np.array([0., -20, 0, 0, 0]), np.array([0, -20, 0.11]), 0.0)\n"
+        "r.place(np.array([0., -20, 0, 0, 0]), np.array([0, -20, 0.11]), 0.0, np.zeros(3))\n"
         "f = r.frame(camera_for('side', np.array([0, -20, 0.]), np.zeros(3)))\n"
         "r.close()\n"
         "print(r.backend, f.shape, round(float(f.std()), 1))\n"

@@ -28,13 +28,16 @@ needs_bwrap = pytest.mark.skipif(not bubblewrap_available(), reason="bubblewrap 
 @needs_bwrap
 @pytest.mark.parametrize("name", sorted(TASKS))
 def test_sandboxed_and_in_process_evaluations_agree(name):
+    """IRRL's reference agent where the task has one, else the heuristic (both a network-free numpy path
+    and torch's are covered by the tasks that have them)."""
     agent_file = AGENTS_DIR / f"irrl_{name}.py"
+    agent_file = agent_file if agent_file.is_file() else AGENTS_DIR / "heuristic.py"
     sandboxed = evaluate_file(agent_file, name, isolation="sandbox")
     in_process = evaluate(load_agent(agent_file, task_spec(get_task(name))).agent, name, progress=False)
     assert sandboxed.doc["isolation"] == "sandbox" and in_process.doc["isolation"] == "none"
     assert sandboxed.doc["metrics"] == in_process.doc["metrics"]
     assert sandboxed.doc["per_state"] == in_process.doc["per_state"]
-    assert sandboxed.re > 0.5  # a trained agent, so the comparison is not of two zeros
+    assert sandboxed.re > 0.2  # an agent that scores, so the comparison is not of two zeros
 
 
 def test_process_isolation_is_recorded_and_verify_refuses_it(tmp_path, monkeypatch, capsys):

@@ -12,9 +12,10 @@ from stable_baselines3.common.env_checker import check_env
 import football_bench  # noqa: F401  (registers the ids)
 from football_bench.cli import main
 from football_bench.evaluation import read_result
+from football_bench.tasks import TASKS
 
 
-@pytest.mark.parametrize("env_id", ["football_bench/Pass-v0", "football_bench/Chip-v0"])
+@pytest.mark.parametrize("env_id", [f"football_bench/{task.id}" for task in TASKS.values()])
 def test_sb3_check_env(env_id):
     check_env(gym.make(env_id).unwrapped, warn=True)
 

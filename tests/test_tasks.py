@@ -11,16 +11,20 @@ import pytest
 from football_bench.physics import Event, FlightParams, FlightResult
 from football_bench.physics.flight import empty_result
 from football_bench.tasks import (
+    TASKS,
     ChipTask,
     PassTask,
+    Pose,
+    ShotTask,
     TaskEvent,
     action_to_kick,
     get_task,
     kick_to_action,
     mirror_actions,
 )
+from football_bench.tasks.shot_v0 import keeper_pose
 
-PASS, CHIP = PassTask(), ChipTask()
+PASS, CHIP, SHOT = PassTask(), ChipTask(), ShotTask()
 
 
 def synthetic(
@@ -181,6 +185,124 @@ def test_chip_crossing_that_meets_dr_flies_on():
         assert out.event[0] == TaskEvent.GOAL_PLANE and out.success[0]
 
 
+# --- Shot-v0 rewards (SPEC §9) --------------------------------------------------------------
+
+SHOT_STATE = [0.0, -20.0, 0.0, 0.0]
+
+
+def shot(end: list[float], t_f: float, event: Event = Event.PLANE, x_k: float = 0.0):
+    out, reward = one(SHOT, [*SHOT_STATE[:3], x_k], synthetic(end, t_f, event))
+    assert sum(v[0] for v in out.terms.values()) == pytest.approx(reward)
+    return out, reward
+
+
+def test_shot_ground_and_ceiling_cost_twice_delta():
+    out, reward = shot([1.0, -5.0, 0.0], 1.0, Event.GROUND)
+    assert reward == pytest.approx(-2 * math.sqrt(1 + 25 + 1.22**2) / D_D)
+    assert out.event[0] == TaskEvent.GROUND and not out.success[0] and out.extras["keeper_margin"][0] == math.inf
+    out, reward = shot([0.0, -8.0, 12.0], 0.7, Event.CEILING)
+    assert reward == pytest.approx(-2 * math.sqrt(64 + 10.78**2) / D_D)
+    assert out.event[0] == TaskEvent.CEILING and not out.success[0]
+
+
+@pytest.mark.parametrize(
+    ("end", "expected"),
+    [
+        ([5.0, 0.0, 1.0], -0.068 * 5.0 + 0.75),  # wide
+        ([-4.0, 0.0, 3.0], -0.068 * 4.0 + 0.75),  # wide and over the bar: wide first
+        ([1.0, 0.0, 3.0], -0.14 * (3.0 - 1.22) + 1.1708),  # over the bar
+    ],
+)
+def test_shot_off_target_branches(end, expected):
+    out, reward = shot(end, 1.0)
+    assert out.event[0] == TaskEvent.GOAL_PLANE and not out.success[0]
+    assert reward == pytest.approx(expected) and out.terms["off_target"][0] == pytest.approx(expected)
+
+
+def test_shot_saved_in_the_frame():
+    # 0.5 s: the keeper (hands at (0, 1)) reaches 1 + 4 * 0.25 = 2 m; the ball crosses 0.71 m from his hands.
+    out, reward = shot([0.5, 0.0, 1.5], 0.5)
+    m = math.sqrt(0.5**2 + 0.5**2) - 2.0
+    assert out.extras["keeper_margin"][0] == pytest.approx(m) and m < 0
+    assert reward == pytest.approx(1.5 + 0.5 * math.tanh(m / 0.5)) and not out.success[0]
+
+
+def test_shot_scored_past_the_keeper():
+    # Keeper at x_k = -0.5; at 0.4 s he reaches 1 + 4 * 0.15 = 1.6 m; the ball crosses at (3, 2).
+    out, reward = shot([3.0, 0.0, 2.0], 0.4, x_k=-0.5)
+    m = math.sqrt(3.5**2 + 1.0**2) - 1.6
+    assert out.extras["keeper_margin"][0] == pytest.approx(m)
+    assert reward == pytest.approx(1.5 + 0.5 * math.tanh(m / 0.5)) and out.success[0]
+    assert out.t_s_spm[0] == pytest.approx(0.4 / D_D)
+
+
+def test_shot_exactly_at_the_keepers_reach_is_saved():
+    """m = 0 is a save (``d_k <= reach``): reward 1.5, no success; a hair beyond, a goal."""
+    out, reward = shot([2.0, 0.0, 1.0], 0.5)  # reach 1 + 4 * 0.25 = 2.0 m, the ball 2.0 m from his hands
+    assert out.extras["keeper_margin"][0] == 0.0 and reward == 1.5 and not out.success[0]
+    out, reward = shot([2.0 + 1e-6, 0.0, 1.0], 0.5)
+    assert out.extras["keeper_margin"][0] > 0 and reward > 1.5 and out.success[0]
+
+
+@pytest.mark.parametrize("t_f", [0.1, 0.25])
+def test_shot_keeper_reaches_one_metre_until_his_reaction_time(t_f):
+    """Up to T_R = 0.25 s the keeper has not moved: his reach is R_0 = 1 m, whatever the flight time."""
+    out, _ = shot([1.0, 0.0, 1.0], t_f)
+    assert out.extras["keeper_margin"][0] == 0.0 and not out.success[0]
+    out, reward = shot([0.0, 0.0, 2.1], t_f)  # 1.1 m above his hands
+    assert out.extras["keeper_margin"][0] == pytest.approx(0.1) and out.success[0]
+    assert reward == pytest.approx(1.5 + 0.5 * math.tanh(0.1 / 0.5))
+
+
+# --- the keeper's dive in the scene (SPEC §9) -------------------------------------------------------
+
+
+def up_axis(quat: tuple[float, float, float, float]) -> np.ndarray:
+    """Where a body's z axis points in the world under the rotation ``quat`` (w, x, y, z)."""
+    w, x, y, z = quat
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
+def test_keeper_stands_still_until_his_reaction_time():
+    for t in (0.0, 0.1, 0.25):
+        pose = keeper_pose(0.5, t, np.array([3.0, 0.0, 2.0]))
+        assert pose.pos == (0.5, 0.0, 1.0) and pose.quat == (1.0, 0.0, 0.0, 0.0)
+
+
+def test_keeper_moves_straight_at_his_dive_speed_and_stops_where_his_reach_covers_the_ball():
+    end = np.array([3.0, 0.0, 1.0])  # 3 m beside his hands at (0, 0, 1): a dive of 3 - 1 = 2 m
+    for t, covered in [(0.35, 0.4), (0.5, 1.0), (0.75, 2.0), (3.0, 2.0)]:
+        pose = keeper_pose(0.0, t, end)
+        np.testing.assert_allclose(pose.pos, [covered, 0.0, 1.0], atol=1e-12)
+        roll = math.pi / 2 * covered / 2.0  # lying flat towards +x at the end of the dive
+        np.testing.assert_allclose(pose.quat, [math.cos(roll / 2), 0.0, math.sin(roll / 2), 0.0], atol=1e-12)
+    np.testing.assert_allclose(up_axis(keeper_pose(0.0, 1.0, end).quat), [1.0, 0.0, 0.0], atol=1e-12)
+
+
+def test_keeper_dives_towards_a_high_ball_on_his_left():
+    end = np.array([-2.0, 0.0, 2.5])
+    start, later = (np.array(keeper_pose(0.5, t, end).pos) for t in (0.3, 0.5))
+    direction = (end - [0.5, 0.0, 1.0]) / np.linalg.norm(end - [0.5, 0.0, 1.0])
+    np.testing.assert_allclose(later - start, 4.0 * 0.2 * direction, atol=1e-12)  # 4 m/s, straight at the ball
+    final = keeper_pose(0.5, 5.0, end)
+    assert np.linalg.norm(np.array(final.pos) - end) == pytest.approx(1.0)
+    up = up_axis(final.quat)
+    np.testing.assert_allclose(up, direction, atol=1e-12)  # his upright axis turned to the ball (above him)
+
+
+def test_keeper_does_not_move_for_a_ball_inside_his_reach():
+    pose = keeper_pose(0.0, 1.0, np.array([0.3, 0.0, 1.4]))
+    assert pose.pos == (0.0, 0.0, 1.0) and pose.quat == (1.0, 0.0, 0.0, 0.0)
+
+
+def test_scene_poses_of_the_runner_and_the_wall():
+    assert PASS.scene_poses(np.array([0, -20, 0, 6, -3.0]), 0.5, np.zeros(3)) == {
+        "runner/runner": Pose((3.0, -1.5, 0.0))
+    }
+    (wall,) = CHIP.scene_poses(np.array(CHIP_STATE), 1.0, np.zeros(3)).values()
+    assert wall.pos == (0.0, -10.85, 0.0)
+
+
 # --- events with hand-placed kicks (real flights) -------------------------------------------
 
 
@@ -272,10 +394,42 @@ def test_chip_states_in_range_and_seeded():
     np.testing.assert_array_equal(s[:10], CHIP.sample_states(np.random.default_rng(2), 10))
 
 
+def test_shot_states_in_range_and_seeded():
+    s = SHOT.sample_states(np.random.default_rng(3), 100_000)
+    assert np.all((-15 <= s[:, 0]) & (s[:, 0] <= 15) & (-30 <= s[:, 1]) & (s[:, 1] <= -18) & (s[:, 2] == 0))
+    assert -1.0 <= s[:, 3].min() < -0.99 and 0.99 < s[:, 3].max() <= 1.0
+    np.testing.assert_array_equal(s[:10], SHOT.sample_states(np.random.default_rng(3), 10))
+
+
+# --- what every task defines ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_every_task_is_complete(name):
+    """A task's parts fit together: states in its bounds, one label per reliability state, its scene and
+    page, a heuristic kick law that follows the action contract, a plot view of every flight."""
+    task = get_task(name)
+    rng = np.random.default_rng(0)
+    states = task.sample_states(rng, 500)
+    rel = task.reliability_states()
+    for s in (states, rel):
+        assert s.shape[1] == task.obs_dim and np.all((task.obs_low <= s) & (s <= task.obs_high))
+    assert len(task.reliability_labels) == len(rel) and task.scene_xml.is_file()
+    assert task.doc.startswith(f"``football_bench/{task.id}``") and task.id == f"{name.capitalize()}-v{task.version}"
+    kicks = task.kick_laws()["heuristic"](states)
+    assert kicks.shape == (500, 6) and np.all(np.abs(kicks) <= 1.0)
+    out, _ = task.fly(states, kicks, rng)
+    view = task.end_view(states, out.reshape(500))
+    assert view.points.shape == (500, 2) and view.placed.shape == (500,) and view.placed.any()
+    random, _ = task.fly(states, rng.uniform(-1, 1, (500, 6)), rng)
+    assert out.reward.mean() > random.reward.mean() + 0.2  # the law aims at the task's target
+    assert task.paper is None or set(task.paper["IRRL"]) == {"Re", "R_r", "t_a"}
+
+
 # --- the batched API ------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["pass", "chip"])
+@pytest.mark.parametrize("name", list(TASKS))
 def test_batched_fly_shapes_and_determinism(name):
     task = get_task(name)
     rng = np.random.default_rng(5)
@@ -290,7 +444,7 @@ def test_batched_fly_shapes_and_determinism(name):
     assert len(np.unique(a.params["mass_kg"])) == 21  # fresh parameters for every flight
 
 
-@pytest.mark.parametrize("name", ["pass", "chip"])
+@pytest.mark.parametrize("name", list(TASKS))
 def test_batched_fly_on_the_mujoco_engine_matches_fast(name):
     task = get_task(name)
     rng = np.random.default_rng(3)
@@ -339,3 +493,22 @@ def test_chip_mirror_fold_is_exact_and_pass_has_none():
     np.testing.assert_array_equal(mirror_actions(actions, mirrored)[~mirrored], actions[~mirrored])
     with pytest.raises(ValueError, match="Pass-v0 has no mirror fold"):
         get_task("pass").fold(get_task("pass").sample_states(np.random.default_rng(0), 2))
+
+
+def test_shot_mirror_fold_is_exact():
+    """Shot-v0 is symmetric in the plane x = 0 (x0 and x_k flip): a mirrored state with the mirrored kick
+    scores the same, flight for flight; the fold mirrors x0 > 0 states onto x0 < 0."""
+    rng = np.random.default_rng(1)
+    states = SHOT.sample_states(rng, 800)
+    heuristic = SHOT.kick_laws()["heuristic"](states)
+    actions = np.vstack([rng.uniform(-1, 1, (400, 6)), heuristic[400:] + rng.normal(0.0, 0.02, (400, 6))])
+    mirrored_states = states * [-1, 1, 1, -1]
+    one, _ = SHOT.fly(states, actions, np.random.default_rng(2))
+    two, _ = SHOT.fly(mirrored_states, mirror_actions(actions), np.random.default_rng(2))
+    np.testing.assert_array_equal(one.success, two.success)
+    np.testing.assert_allclose(one.reward, two.reward, atol=1e-12)
+    assert 0.05 < one.success.mean() and np.unique(one.event).size > 1
+    folded, mirrored = SHOT.fold(states)
+    np.testing.assert_array_equal(mirrored, states[:, 0] > 0)
+    np.testing.assert_array_equal(folded[mirrored], mirrored_states[mirrored])
+    assert np.all(folded[:, 0] <= 0)

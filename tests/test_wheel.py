@@ -26,19 +26,17 @@ AGENT = '''"""A numpy agent outside the checkout: the library's vacuum-ballistic
 
 import numpy as np
 
-from football_bench.kicks import chip_kicks, pass_kicks
-from football_bench.tasks import kick_to_action
+from football_bench.tasks import get_task
 
 
 class Agent:
     name = "heuristic"
 
     def __init__(self, spec):
-        self.kicks = pass_kicks if spec.task_name == "pass" else chip_kicks
+        self.kicks = get_task(spec.task_id).kick_laws()["heuristic"]
 
     def act(self, obs):
-        vel = self.kicks(np.asarray(obs, dtype=np.float64))
-        return kick_to_action(vel, 0 * vel).astype(np.float32)
+        return self.kicks(np.asarray(obs, dtype=np.float64)).astype(np.float32)
 '''
 GYM_CHECK = """
 import gymnasium as gym
@@ -47,7 +45,7 @@ import numpy as np
 import football_bench
 from football_bench import constants
 
-assert constants.SCENE_PASS_XML.is_relative_to({site!r}), constants.SCENE_PASS_XML
+assert constants.BALL_XML.is_relative_to({site!r}), constants.BALL_XML
 for engine in ("fast", "mujoco"):
     for env_id in ("football_bench/Pass-v0", "football_bench/Chip-v0"):
         env = gym.make(env_id, engine=engine)

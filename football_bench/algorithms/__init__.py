@@ -9,4 +9,5 @@ TRAINABLE = ("irrl", *BASELINES)
 """What ``football-bench train`` trains."""
 REPRODUCED = ("irrl", "irrl-scratch", "irrl-k1", "irrl-target", "ddpg", "td3", "sac", "ppo")
 """What ``football-bench reproduce`` compares, in table order (the paper's ablations: ``irrl-k1``, IRRL with
-K = 1; ``irrl-target``, IRRL with target networks; ``irrl-scratch``, Chip-v0's IRRL without its start agent)."""
+K = 1; ``irrl-target``, IRRL with target networks; ``irrl-scratch``, IRRL's ``scratch`` setting, without the start
+agent, on the tasks that have one)."""

@@ -13,14 +13,26 @@ CONFIG_DIR = Path(str(resources.files(__package__) / "configs"))
 """The default TOML configs, shipped inside the package."""
 
 
+def irrl_config_path(task: str, setting: str = "fast") -> Path:
+    """Where a task's default IRRL config of ``setting`` is: ``irrl_<task>.toml`` for ``fast``, else
+    ``irrl_<task>_<setting>.toml`` (the naming rule that makes a task's configs its own)."""
+    return CONFIG_DIR / f"irrl_{task}{'' if setting == 'fast' else f'_{setting}'}.toml"
+
+
+def irrl_settings(task: str) -> list[str]:
+    """The IRRL settings the task ``task`` (short name) has configs for, sorted."""
+    others = [p.stem.removeprefix(f"irrl_{task}_") for p in CONFIG_DIR.glob(f"irrl_{task}_*.toml")]
+    return sorted((["fast"] if irrl_config_path(task).is_file() else []) + others)
+
+
 @dataclass
 class RunConfig:
     """What every training run has: its task, seed, budgets, network widths and validation."""
 
     KIND: ClassVar[str] = "training"
 
-    task: str = "pass"
-    """Task short name (``pass`` or ``chip``)."""
+    task: str = ""
+    """Task short name (a key of ``football_bench.tasks.TASKS``); a baseline's config leaves it to ``--task``."""
     seed: int = 0
     """Seeds the learner's networks, its state draws, exploration and flights."""
     total_samples: int = 300_000

@@ -24,6 +24,7 @@ import torch
 
 from football_bench.algorithms.irrl import IRRLConfig
 from football_bench.algorithms.networks import Critic
+from football_bench.algorithms.policy import policy_agent
 from football_bench.algorithms.train import load_checkpoint, validation_rngs
 from football_bench.constants import AGENTS_DIR
 from football_bench.evaluation.contract import load_agent, task_spec
@@ -76,7 +77,7 @@ def diagnose(run_dir: str | Path, n_states: int = 60, flights: int = 200, seed: 
     spec = task_spec(task)
     critic = _critic(run_dir, config, task.obs_low, task.obs_high)
     states = task.sample_states(validation_rngs(config.validation_seed)[0], n_states)
-    actions = {"actor": load_agent(run_dir / "policy.pt", spec).agent.act(states)}
+    actions = {"actor": policy_agent(run_dir / "policy.pt", spec).act(states)}
     for label, file in PLANNERS.items():
         actions[label] = load_agent(AGENTS_DIR / file, spec).agent.act(states)
 

@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 import numpy as np
 import torch
 
-from football_bench.algorithms.config import CONFIG_DIR, RunConfig
+from football_bench.algorithms.config import RunConfig, irrl_config_path, irrl_settings
 from football_bench.algorithms.networks import Actor, Critic
 from football_bench.algorithms.problem import OneStepProblem
 from football_bench.tasks import action_to_kick, kick_to_action, mirror_actions
@@ -32,7 +32,7 @@ class IRRLConfig(RunConfig):
 
     setting: str = "fast"
     """A label: ``fast`` (many states per iteration), ``paper`` (one state per step, Table 4) or ``scratch``
-    (Chip-v0's fast setting without its start agent)."""
+    (a task's fast setting without its start agent, for a task whose fast setting has one)."""
     repeats: int = 3
     """K: flights per (state, action), averaged into the critic's target. 1 is the no-averaging ablation."""
     states_per_iteration: int = 256
@@ -62,8 +62,8 @@ class IRRLConfig(RunConfig):
     """The actor kicks without spin, and exploration adds none, for this many states (at or above
     ``total_samples``: the whole run); then spin is free, starting from zero (the actor's spin outputs are
     zero-initialized and held there). 0: spin from the start, as in the paper. With spin free, IRRL on
-    Pass-v0 ran to a fast, flat, full-spin optimum from every start we tried, some 20 points of success
-    below the spinless one (docs/probes.md)."""
+    the passing task ran to a fast, flat, full-spin optimum from every start we tried, some 20 points of
+    success below the spinless one (docs/probes.md)."""
     warmup_samples: int = 2_048
     """States acted on uniformly at random before the actor takes over."""
     start_agent: str = ""
@@ -78,7 +78,7 @@ class IRRLConfig(RunConfig):
     that the critic first learns the neighbourhood of the actor's start (the target networks still follow)."""
     mirror: bool = False
     """Not in the paper: the learner sees the states of one side of the task's mirror symmetry mirrored
-    onto the other (``Task.fold``; Chip-v0: dr = 3 as dr = 1) and mirrors its kicks back, so one policy
+    onto the other (``Task.fold``) and mirrors its kicks back, so one policy
     and one critic serve both sides, with the data of both. Exact: a mirrored state with the mirrored kick
     scores the same, flight for flight."""
     replay_size: int = 1_000_000
@@ -89,13 +89,11 @@ class IRRLConfig(RunConfig):
 
     @classmethod
     def for_task(cls, task: str, setting: str = "fast", **overrides: Any) -> IRRLConfig:
-        suffix = "" if setting == "fast" else f"_{setting}"
-        path = CONFIG_DIR / f"irrl_{task}{suffix}.toml"
+        """The task's default config of ``setting`` (``config.irrl_config_path``)."""
+        path = irrl_config_path(task, setting)
         if not path.is_file():
-            settings = sorted(
-                p.stem.removeprefix(f"irrl_{task}").lstrip("_") or "fast" for p in CONFIG_DIR.glob(f"irrl_{task}*.toml")
-            )
-            raise ValueError(f"no IRRL config {path.name}; the settings of {task!r}: {', '.join(settings)}.")
+            settings = ", ".join(irrl_settings(task)) or "none (train it with --config FILE)"
+            raise ValueError(f"no IRRL config {path.name}; the settings of {task!r}: {settings}.")
         return cls.from_toml(path, **overrides)
 
     def noise_std(self, samples: int) -> float:

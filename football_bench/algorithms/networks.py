@@ -2,9 +2,9 @@
 
 Both take the state scaled to [-1, 1] by the task's observation bounds (constant entries,
 such as z0 = 0, map to 0). Architecture (defaults; Table 1 of the paper asks for about 200k
-parameters each): actor ``obs -> 512 -> 384 -> 6`` with ReLU and an output head, 202,374
-parameters on Pass-v0 (203,398 on Chip-v0); critic ``(obs, action) -> 512 -> 384 -> 1`` with
-ReLU, 203,521 (204,545).
+parameters each): actor ``obs -> 512 -> 384 -> 6`` with ReLU and an output head, 199,814 +
+512 per observation entry (202,374 for 5 entries); critic ``(obs, action) -> 512 -> 384 -> 1``
+with ReLU, 200,961 + 512 per entry (203,521).
 
 The actor's head (no parameters of its own) is one of ``ACTOR_HEADS``:
 

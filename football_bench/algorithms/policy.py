@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from football_bench.algorithms.networks import Actor
+from football_bench.algorithms.run_agent import policy_name
 from football_bench.tasks import get_task
 
 
@@ -28,7 +29,13 @@ class ActorAgent:
     category: ClassVar[str] = "learning"
 
     def __init__(self, spec) -> None:
-        saved = torch.load(self.weights, weights_only=True)
+        try:
+            saved = torch.load(self.weights, weights_only=True)
+        except Exception as exc:  # not a torch file, or one whose unpickling would run code
+            reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ValueError(
+                f"{self.weights.name} is not a policy file of `football-bench train` ({reason})."
+            ) from None
         if saved["task"] != spec.task_name:
             raise ValueError(f"{self.weights.name} was trained on {saved['task']!r}, not {spec.task_name!r}.")
         self.training_samples = int(saved["samples"])
@@ -58,6 +65,7 @@ def weights_agent(weights: str | Path, name: str) -> type[ActorAgent]:
     return type("Agent", (ActorAgent,), {"weights": Path(weights), "name": name})
 
 
-def policy_agent(weights: Path, spec, name: str) -> ActorAgent:
-    """An agent for a run's ``policy.pt`` without writing an agent file (``evaluate runs/x/policy.pt``)."""
-    return weights_agent(weights, name)(spec)
+def policy_agent(weights: Path, spec) -> ActorAgent:
+    """An agent for a run's ``policy.pt`` in this process, named after the run (``diagnose``; an evaluation
+    runs the agent file of ``run_agent.agent_file`` in its own process)."""
+    return weights_agent(weights, policy_name(weights))(spec)

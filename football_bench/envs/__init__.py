@@ -4,16 +4,25 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-ENV_IDS = ("football_bench/Pass-v0", "football_bench/Chip-v0", "football_bench/Shot-v0")
+from football_bench.envs.gym_env import class_name
+from football_bench.tasks import Task, on_register
+
+
+def env_id(task: Task) -> str:
+    """A task's gymnasium id, ``football_bench/<Task.id>``."""
+    return f"football_bench/{task.id}"
+
+
+def _register(task: Task) -> None:
+    if env_id(task) not in gym.registry:
+        gym.register(
+            id=env_id(task),
+            entry_point=f"football_bench.envs.gym_env:{class_name(task)}",
+            vector_entry_point=f"football_bench.envs.gym_env:{class_name(task, 'VectorEnv')}",
+            disable_env_checker=False,
+        )
 
 
 def register_envs() -> None:
-    """Register the gymnasium ids (idempotent)."""
-    for env_id, cls in zip(ENV_IDS, ("Pass", "Chip", "Shot"), strict=True):
-        if env_id not in gym.registry:
-            gym.register(
-                id=env_id,
-                entry_point=f"football_bench.envs.gym_env:{cls}Env",
-                vector_entry_point=f"football_bench.envs.gym_env:{cls}VectorEnv",
-                disable_env_checker=False,
-            )
+    """Register the gymnasium id of every task, those registered later too (idempotent)."""
+    on_register(_register)

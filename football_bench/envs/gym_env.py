@@ -1,7 +1,13 @@
-"""Gymnasium adapters: one-step episodes of a task, single and natively vectorized."""
+"""Gymnasium adapters: one-step episodes of a task, single and natively vectorized.
+
+Each task of ``TASKS`` has its own pair of classes, made from the task on first use:
+``<Name>Env`` (its docstring is the task's page, ``Task.doc``) and ``<Name>VectorEnv``, e.g.
+``football_bench.envs.gym_env.ShotEnv``; the gymnasium ids point at them.
+"""
 
 from __future__ import annotations
 
+import functools
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -12,7 +18,7 @@ from gymnasium.vector.utils import batch_space
 
 from football_bench.envs.info import outcome_info, single
 from football_bench.physics import Engine
-from football_bench.tasks import ACTION_DIM, Task, get_task
+from football_bench.tasks import ACTION_DIM, TASKS, Task, get_task
 
 
 def _spaces(task: Task) -> tuple[spaces.Box, spaces.Box]:
@@ -23,8 +29,8 @@ def _spaces(task: Task) -> tuple[spaces.Box, spaces.Box]:
 
 class KickEnv(gym.Env[np.ndarray, np.ndarray]):
     """A task as a gymnasium environment: ``reset()`` draws a take-off state, ``step(a)`` flies
-    the kick once with fresh physical parameters and ends the episode. See ``PassEnv`` and
-    ``ChipEnv`` for the two tasks' pages and ``docs/tasks.md`` for the equations.
+    the kick once with fresh physical parameters and ends the episode. Each task's own class
+    (:func:`env_class`) carries its page; ``docs/tasks.md`` has the equations.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "rgb_array_list"], "render_fps": 30}
@@ -80,110 +86,6 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
         return env_frames(self.task, self.last_kick, self._shown, last_only=True)[0]
 
 
-class PassEnv(KickEnv):
-    """``football_bench/Pass-v0``: pass to a player running at constant velocity (paper Scenario 1).
-
-    ## Observation space
-    ``Box(5,)`` float32, SI units: ``(x0, y0, z0, v_mx, v_my)``: the ball's take-off point [m]
-    (5-30 m from the runner, z0 = 0) and the runner's velocity [m/s] (speed <= 10). The
-    runner starts at the origin.
-
-    ## Action space
-    ``Box(-1, 1, (6,))``: ``v = 34 (a0, a1, (a2 + 1) / 2)`` m/s, ``w = 62.8 (a3, a4, a5)`` rad/s,
-    each capped at its magnitude limit (``football_bench.tasks.action_to_kick``).
-
-    ## Reward
-    ``R1 = 14/9 (1 - delta^0.4) + 4/9 (1 - max(t_s - 0.055, 0)^0.15)`` (paper eq. 41), where
-    ``delta`` is the ball's end distance from the runner's end position over its take-off
-    distance from it and ``t_s = t_f / d_m``. ``info`` holds ``reward_accuracy`` and
-    ``reward_time`` (summing to the reward), ``delta``, ``t_f``, ``t_s``, ``event``
-    (``ground`` or ``ceiling``), ``end_pos``, ``is_success`` and the flight's parameters.
-
-    ## Episode end
-    After one step (``terminated=True``): the flight ends on the ground or at the 12 m ceiling.
-    Success: landed with ``delta < 0.05``.
-
-    ## Arguments
-    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None, "rgb_array" or "rgb_array_list").
-
-    ## Version history
-    v0: the paper's scenario as specified in SPEC.md version 0.
-    """
-
-    def __init__(self, engine: Engine | str = "fast", render_mode: str | None = None) -> None:
-        super().__init__("pass", engine, render_mode)
-
-
-class ChipEnv(KickEnv):
-    """``football_bench/Chip-v0``: a free kick over or around a human wall into the goal (Scenario 2).
-
-    ## Observation space
-    ``Box(7,)`` float32: ``(x0, y0, z0, dr, x_w, y_w, z_w)``: take-off point [m]
-    (x0 in [-20, 20], y0 in [-25, -15], z0 = 0), direction requirement dr (1: pass the wall on
-    its -x side, 2: over it, 3: on its +x side) and the wall's centre [m] (z_w = 1.2, the
-    wall's top at 2 z_w). The goal line is y = 0, the goal 7.32 m x 2.44 m centred on x = 0.
-
-    ## Action space
-    As ``PassEnv``.
-
-    ## Reward
-    First event wins: ground or ceiling, ``R21 = -2 delta`` (delta against the goal centre);
-    crossing the wall plane in breach of dr, ``R22`` (eq. 46, four branches); crossing the goal
-    plane, ``R23 = r23a / 2 + r23b / 2`` (eqs. 47-49). ``info`` holds ``reward_miss``,
-    ``reward_wall``, ``reward_goal_accuracy`` and ``reward_goal_time`` (summing to the reward),
-    ``delta``, ``t_f``, ``t_s`` (t_f / d_d), ``event`` (``ground``, ``ceiling``, ``wall``,
-    ``goal_plane``), ``end_pos``, ``is_success`` and the flight's parameters.
-
-    ## Episode end
-    After one step. Success: the goal plane crossed with ``|x| < 3.66`` and ``0 < z < 2.44``,
-    the wall rule met on the way.
-
-    ## Arguments
-    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None, "rgb_array" or "rgb_array_list").
-
-    ## Version history
-    v0: the paper's scenario as specified in SPEC.md version 0.
-    """
-
-    def __init__(self, engine: Engine | str = "fast", render_mode: str | None = None) -> None:
-        super().__init__("chip", engine, render_mode)
-
-
-class ShotEnv(KickEnv):
-    """``football_bench/Shot-v0``: a direct free kick past a goalkeeper who reacts after 0.25 s (SPEC §9).
-
-    ## Observation space
-    ``Box(4,)`` float32: ``(x0, y0, z0, x_k)``: take-off point [m] (x0 in [-15, 15], y0 in
-    [-30, -18], z0 = 0) and the keeper's place on the goal line [m] (x_k in [-1, 1]). The goal
-    line is y = 0, the goal 7.32 m x 2.44 m centred on x = 0.
-
-    ## Action space
-    As ``PassEnv``.
-
-    ## Reward
-    First event wins: ground or ceiling, ``-2 delta`` (delta against the goal centre); the goal
-    plane outside the frame, eq. 47's outer branches (wide ``-0.068 |x| + 0.75``, over the bar
-    ``-0.14 (z - 1.22) + 1.1708``); in the frame ``1.5 + 0.5 tanh(m / 0.5)``, where the keeper
-    margin ``m = |(x - x_k, z - 1)| - (1 + 4 max(t_f - 0.25, 0))`` [m] (saved when ``m <= 0``).
-    ``info`` holds ``reward_miss``, ``reward_off_target`` and ``reward_on_target`` (summing to the
-    reward), ``keeper_margin`` (NaN when the goal plane is not reached), ``delta``, ``t_f``,
-    ``t_s`` (t_f / d_d), ``event`` (``ground``, ``ceiling``, ``goal_plane``), ``end_pos``,
-    ``is_success`` and the flight's parameters.
-
-    ## Episode end
-    After one step. Success: the goal plane crossed in the frame and not saved (m > 0).
-
-    ## Arguments
-    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None, "rgb_array" or "rgb_array_list").
-
-    ## Version history
-    v0: as specified in SPEC.md §9 (beyond the paper).
-    """
-
-    def __init__(self, engine: Engine | str = "fast", render_mode: str | None = None) -> None:
-        super().__init__("shot", engine, render_mode)
-
-
 class KickVectorEnv(gym.vector.VectorEnv):
     """``num_envs`` kicks of a task flown in one engine call per ``step``.
 
@@ -220,22 +122,41 @@ class KickVectorEnv(gym.vector.VectorEnv):
         return self._states.astype(np.float32), outcome.reward.astype(np.float64), ones, ~ones, info
 
 
-class PassVectorEnv(KickVectorEnv):
-    """``Pass-v0`` natively vectorized (``gym.make_vec("football_bench/Pass-v0", n)``)."""
-
-    def __init__(self, num_envs: int = 1, engine: Engine | str = "fast") -> None:
-        super().__init__("pass", num_envs, engine)
+def class_name(task: Task, kind: str = "Env") -> str:
+    """The name of a task's class: ``<Name>Env`` or ``<Name>VectorEnv``."""
+    return f"{task.name.capitalize()}{kind}"
 
 
-class ChipVectorEnv(KickVectorEnv):
-    """``Chip-v0`` natively vectorized (``gym.make_vec("football_bench/Chip-v0", n)``)."""
+@functools.cache
+def env_class(name: str) -> type[KickEnv]:
+    """The gymnasium environment class of the task ``name``, its docstring the task's page."""
+    task = get_task(name)
 
-    def __init__(self, num_envs: int = 1, engine: Engine | str = "fast") -> None:
-        super().__init__("chip", num_envs, engine)
+    def __init__(self: KickEnv, engine: Engine | str = "fast", render_mode: str | None = None) -> None:
+        KickEnv.__init__(self, task, engine, render_mode)
+
+    return type(class_name(task), (KickEnv,), {"__init__": __init__, "__doc__": task.doc, "__module__": __name__})
 
 
-class ShotVectorEnv(KickVectorEnv):
-    """``Shot-v0`` natively vectorized (``gym.make_vec("football_bench/Shot-v0", n)``)."""
+@functools.cache
+def vector_env_class(name: str) -> type[KickVectorEnv]:
+    """The natively vectorized gymnasium class of the task ``name``."""
+    task = get_task(name)
 
-    def __init__(self, num_envs: int = 1, engine: Engine | str = "fast") -> None:
-        super().__init__("shot", num_envs, engine)
+    def __init__(self: KickVectorEnv, num_envs: int = 1, engine: Engine | str = "fast") -> None:
+        KickVectorEnv.__init__(self, task, num_envs, engine)
+
+    doc = f"""``{task.id}`` natively vectorized (``gym.make_vec("football_bench/{task.id}", n)``)."""
+    attrs = {"__init__": __init__, "__doc__": doc, "__module__": __name__}
+    return type(class_name(task, "VectorEnv"), (KickVectorEnv,), attrs)
+
+
+def __getattr__(name: str) -> type:
+    """``<Name>Env`` and ``<Name>VectorEnv`` of every registered task, as attributes of this module (what
+    the gymnasium ids' entry points and pickle look up)."""
+    for task in TASKS.values():
+        if name == class_name(task):
+            return env_class(task.name)
+        if name == class_name(task, "VectorEnv"):
+            return vector_env_class(task.name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -10,7 +10,7 @@ from football_bench.tasks import Outcome
 def outcome_info(outcome: Outcome) -> dict[str, np.ndarray]:
     """Flat per-flight arrays: reward terms (``reward_<term>``, summing to the reward), ``delta``,
     ``t_f`` [s], ``t_s`` [s/m], ``event``, ``end_pos`` [m], ``is_success``, the sampled
-    physical parameters and the task's extras (Shot: ``keeper_margin``). ``outcome`` holds one flight per row."""
+    physical parameters and the task's extras (``Outcome.extras``). ``outcome`` holds one flight per row."""
     info: dict[str, np.ndarray] = {f"reward_{k}": v for k, v in outcome.terms.items()}
     info.update(
         delta=outcome.delta,

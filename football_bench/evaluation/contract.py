@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from football_bench import BENCHMARK_VERSION
+from football_bench.version import BENCHMARK_VERSION
 
 if TYPE_CHECKING:  # the agent process imports this module: it stays clear of the simulator
     from football_bench.tasks import Task
@@ -38,7 +38,7 @@ class TaskSpec:
     """What an agent is told about its task."""
 
     task_id: str
-    """Versioned task id, e.g. ``"Pass-v0"``."""
+    """Versioned task id, ``<Name>-v<version>``."""
     obs_names: tuple[str, ...]
     obs_low: np.ndarray
     obs_high: np.ndarray
@@ -61,6 +61,7 @@ class TaskSpec:
 
     @property
     def task_name(self) -> str:
+        """The task's short name: its id's first part in lower case (``register_task`` holds every task to it)."""
         return self.task_id.split("-")[0].lower()
 
     def to_json(self) -> dict:
@@ -111,14 +112,12 @@ class LoadedAgent:
 
 
 def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
-    """Import the agent file at ``path`` and construct its ``Agent(spec)``; a ``.pt`` file is a
-    training run's policy, acted on by its actor."""
+    """Import the agent file at ``path`` and construct its ``Agent(spec)``. (A training run's ``policy.pt``
+    is not an agent file: ``football_bench.algorithms.run_agent`` makes one for it.)"""
     path = Path(path)
     if not path.is_file():
-        raise AgentError(f"{path}: no such agent file. Pass the path of a Python file that defines `class Agent`.")
+        raise AgentError(f"{path}: no such agent file. Give the path of a Python file that defines `class Agent`.")
     source = path.read_bytes()
-    if path.suffix == ".pt":
-        return _load_policy(path, spec, source)
     module_name = f"football_bench_agent_{hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]}"
     try:
         compile(source, str(path), "exec")
@@ -154,18 +153,6 @@ def load_agent(path: str | Path, spec: TaskSpec) -> LoadedAgent:
     if not callable(getattr(agent, "act", None)):
         raise AgentError(f"{path}: `Agent` has no `act(obs)` method. Add one that returns actions (n, 6).")
     name = str(getattr(agent, "name", path.stem))
-    return LoadedAgent(agent, name, path, hashlib.sha256(source).hexdigest())
-
-
-def _load_policy(path: Path, spec: TaskSpec, source: bytes) -> LoadedAgent:
-    """A training run's ``policy.pt``, acted on by its actor; named after the run directory."""
-    from football_bench.algorithms.policy import policy_agent
-
-    name = path.parent.name if path.name == "policy.pt" else path.stem
-    try:
-        agent = policy_agent(path, spec, name)
-    except Exception as exc:
-        raise AgentError(f"{path}: not a policy file of `football-bench train` ({describe_exception(exc)}).") from exc
     return LoadedAgent(agent, name, path, hashlib.sha256(source).hexdigest())
 
 

@@ -17,7 +17,6 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from football_bench import BENCHMARK_VERSION
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.contract import Agent, AgentError, call_act, check_deterministic
 from football_bench.evaluation.protocol import (
@@ -26,13 +25,12 @@ from football_bench.evaluation.protocol import (
     N_TEST,
     PUBLIC,
     Seed,
-    reliability_labels,
-    reliability_states,
 )
 from football_bench.evaluation.results import SCHEMA_NAME, SCHEMA_VERSION, seal
 from football_bench.evaluation.stats import wilson_interval
 from football_bench.physics import Engine
 from football_bench.tasks import Task, TaskEvent, get_task
+from football_bench.version import BENCHMARK_VERSION
 
 ISOLATION_LEVELS = ("sandbox", "process", "none")
 """Where the agent ran: a bubblewrap sandbox, a plain child process, or the evaluator's own process."""
@@ -162,7 +160,7 @@ def evaluate(
         except Exception as exc:
             raise AgentError(f"{where}: `reset(seed)` raised {type(exc).__name__}: {exc}.") from exc
     test_states = task.sample_states(streams["test_states"], N_TEST)
-    rel_states = reliability_states(task)
+    rel_states = task.reliability_states()
     r50_states = task.sample_states(streams["r50_states"], N_R50_STATES)
     n_states = N_TEST + len(rel_states) + N_R50_STATES
     acted = 0
@@ -198,7 +196,7 @@ def evaluate(
         },
         "r50": {"states": r50_states.tolist(), "successes": r50.success.sum(axis=1).astype(int).tolist()},
     }
-    metrics = metrics_from_outcomes(per_state, N_RELIABILITY_FLIGHTS, reliability_labels(task))
+    metrics = metrics_from_outcomes(per_state, N_RELIABILITY_FLIGHTS, list(task.reliability_labels))
     if agent_file is not None:
         path = Path(agent_file).resolve()
         agent_file = str(path.relative_to(REPO_ROOT)) if path.is_relative_to(REPO_ROOT) else str(path)

@@ -1,8 +1,9 @@
 """What an agent process may use (``docs/security.md``): a module of its own, light enough for
-the command line's option defaults."""
+the command line's options."""
 
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import dataclass
 
@@ -29,3 +30,35 @@ class Limits:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"limit {name} must be a positive number, not {value!r}.")
+
+
+def add_agent_process_options(parser: argparse.ArgumentParser) -> None:
+    """The agent process's isolation and limits as command-line options (docs/security.md)."""
+    d = Limits()
+    group = parser.add_argument_group("agent process (the agent file runs sandboxed in its own process)")
+    group.add_argument(
+        "--isolation",
+        choices=["auto", "sandbox", "process"],
+        default="auto",
+        help="sandbox: bubblewrap namespaces; process: a plain child process; auto: the sandbox where it runs",
+    )
+    group.add_argument(
+        "--time-limit",
+        type=float,
+        default=d.time_limit_s,
+        help=f"seconds for the whole run (default {d.time_limit_s:g})",
+    )
+    group.add_argument(
+        "--batch-timeout",
+        type=float,
+        default=d.batch_timeout_s,
+        help=f"seconds for one `act` call or for loading the agent (default {d.batch_timeout_s:g})",
+    )
+    group.add_argument(
+        "--memory-limit", type=int, default=d.memory_limit_mb, help=f"MB of address space (default {d.memory_limit_mb})"
+    )
+
+
+def limits_from_args(args: argparse.Namespace) -> Limits:
+    """The limits of the options of ``add_agent_process_options``."""
+    return Limits(time_limit_s=args.time_limit, batch_timeout_s=args.batch_timeout, memory_limit_mb=args.memory_limit)

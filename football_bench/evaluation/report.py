@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from football_bench.evaluation.paper import PAPER
 from football_bench.evaluation.stats import PairedComparison
+from football_bench.tasks import get_task
+
+NO_PAPER = "the paper has no figures for this task"
 
 
 def _pct(x: float | None) -> str:
@@ -19,7 +21,7 @@ def _num(x: float | None, fmt: str = ".4f") -> str:
 def format_result(doc: dict[str, Any]) -> str:
     m = doc["metrics"]
     task = doc["task"]["id"]
-    paper = PAPER[task.split("-")[0].lower()]
+    paper = get_task(task).paper or {}
     lo, hi = m["Re_ci95"]
     seed = doc["seed"]
     seed_text = (
@@ -43,7 +45,8 @@ def format_result(doc: dict[str, Any]) -> str:
         "reliability states (200 flights each): "
         + ", ".join(f"{label} {_pct(r)}" for label, r in zip(m["R_r"]["labels"], m["R_r"]["rates"], strict=True)),
         "test events: " + ", ".join(f"{k} {v}" for k, v in m["events"].items() if v),
-        "Re interval: Wilson 95 %. Paper columns: the paper's reported figures (SPEC §7).",
+        "Re interval: Wilson 95 %. "
+        + ("Paper columns: the paper's reported figures (SPEC §7)." if paper else f"No paper columns: {NO_PAPER}."),
     ]
     return "\n".join(lines)
 

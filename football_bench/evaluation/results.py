@@ -13,6 +13,8 @@ from typing import Any
 
 import jsonschema
 
+from football_bench.tasks import TASKS, known_tasks
+
 SCHEMA_PATH = Path(__file__).with_name("result.schema.json")
 SCHEMA_NAME = "football-bench/result"
 SCHEMA_VERSION = 1
@@ -43,11 +45,14 @@ def content_hash(doc: dict[str, Any]) -> str:
 
 
 def validate(doc: dict[str, Any], origin: str = "result") -> None:
-    """Raise :class:`ResultFileError` naming the first field that breaks the schema."""
+    """Raise :class:`ResultFileError` naming the first field that breaks the schema, or the task when it is
+    none of ``TASKS`` (the schema leaves the list of tasks to the registry)."""
     error = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
     if error is not None:
         where = "/".join(str(p) for p in error.absolute_path) or "(top level)"
         raise ResultFileError(f"{origin}: {where}: {error.message}")
+    if not any(doc["task"]["id"] == task.id for task in TASKS.values()):
+        raise ResultFileError(f"{origin}: task/id: {doc['task']['id']!r} is no task; known tasks: {known_tasks()}.")
 
 
 def seal(doc: dict[str, Any]) -> dict[str, Any]:

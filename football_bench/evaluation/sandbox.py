@@ -290,7 +290,7 @@ class AgentProcess:
         self.limits = limits or Limits()
         self.where = where or str(path)
         if not self.path.is_file():
-            raise AgentError(f"{path}: no such agent file. Pass the path of a Python file that defines `class Agent`.")
+            raise AgentError(f"{path}: no such agent file. Give the path of a Python file that defines `class Agent`.")
         self.isolation = resolve_isolation(isolation)
         self.sha256 = hashlib.sha256(self.path.read_bytes()).hexdigest()
         self._secrets = secret_paths(secrets)
@@ -472,22 +472,25 @@ def evaluate_file(
     progress: bool = False,
     on_progress: Callable[[float], None] | None = None,
     where: str | None = None,
+    source: str | Path | None = None,
 ) -> Result:
     """Evaluate the agent file at ``path`` under SPEC §7 with the agent in its own process.
 
-    Everything random stays here; the result records the isolation it ran under. Raises
-    :class:`AgentError` (one message, the process tree killed) on any failure.
+    Everything random stays here; the result records the isolation it ran under, and as the agent's
+    file ``source`` (the file the agent file was made for, e.g. a run's ``policy.pt``; default ``path``)
+    with its SHA-256. Raises :class:`AgentError` (one message, the process tree killed) on any failure.
     """
     task = get_task(task) if isinstance(task, str) else task
     with AgentProcess(path, task_spec(task), limits=limits, isolation=isolation, secrets=secrets, where=where) as agent:
+        sha256 = agent.sha256 if source is None else hashlib.sha256(Path(source).read_bytes()).hexdigest()
         return evaluate(
             agent,
             task,
             seed=seed,
             engine=engine,
             agent_name=agent.name,
-            agent_file=path,
-            agent_sha256=agent.sha256,
+            agent_file=path if source is None else source,
+            agent_sha256=sha256,
             act_batch=batch,
             progress=progress,
             where=agent.where,

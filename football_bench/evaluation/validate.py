@@ -22,11 +22,12 @@ def validate_agent(
     timing_s: float = 0.5,
     limits: Limits | None = None,
     isolation: str = "auto",
+    where: str | None = None,
 ) -> str:
     """Load, construct and exercise the agent in its own process (as ``evaluate`` will); return a
-    summary or raise ``AgentError``."""
+    summary or raise ``AgentError``. ``where`` names the agent in messages (default: ``path``)."""
     task = get_task(task_name)
-    where = str(path)
+    where = where or str(path)
     with AgentProcess(path, task_spec(task), limits=limits, isolation=isolation, where=where) as agent:
         obs = task.sample_states(np.random.default_rng(VALIDATION_SEED), batch)
         first = call_act(agent, obs, where)
@@ -40,5 +41,5 @@ def validate_agent(
             call_act(agent, obs, where)
             calls += 1
         rate = calls * batch / (time.perf_counter() - start)
-        head = f"OK: {path} ({agent.name}) follows the contract for {task.id}: {rate:,.0f} states/s"
+        head = f"OK: {where} ({agent.name}) follows the contract for {task.id}: {rate:,.0f} states/s"
         return "\n".join([f"{head} (isolation: {agent.isolation})", *notes])

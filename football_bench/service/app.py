@@ -21,10 +21,11 @@ from pydantic import BaseModel, ConfigDict
 from sqlalchemy import func, select, text
 
 from football_bench.service import jobs
-from football_bench.service.board import MEDIA, TASKS, Board
+from football_bench.service.board import MEDIA, Board
 from football_bench.service.db import connect, sessions
 from football_bench.service.models import DONE, FAILED, NAME_MAX, QUEUED, RUNNING, Job, User
 from football_bench.service.uploads import ArchiveLimits, UploadError, check_upload
+from football_bench.tasks import TASKS, get_task
 
 API = "/api/v1"
 FORM_OVERHEAD_BYTES = 64 << 10
@@ -205,7 +206,7 @@ def create_app(
     @app.post(f"{API}/submissions", status_code=201, response_model=Created, tags=["submissions"])
     def submit(
         user: Annotated[User, Depends(current_user)],
-        task: Annotated[str, Form(description="pass, chip or all")],
+        task: Annotated[str, Form(description=f"{', '.join(TASKS)} or all")],
         agent: Annotated[UploadFile, File(description="an agent .py file, or a .zip holding one with its weights")],
         name: Annotated[str, Form(description=f"the agent's name on the leaderboard (≤ {NAME_MAX} characters)")],
         description: Annotated[str, Form()] = "",
@@ -262,10 +263,10 @@ def create_app(
         return Response(body, media_type="application/json")
 
     def _task(task: str) -> str:
-        short = task.split("-")[0].lower()
-        if short not in TASKS or task not in (short, TASKS[short]):
-            raise HTTPException(404, f"no task {task!r}; the tasks are {', '.join(TASKS)}.")
-        return short
+        try:
+            return get_task(task).name
+        except ValueError as exc:
+            raise HTTPException(404, str(exc)) from None
 
     @app.get(f"{API}/leaderboard/{{task}}", tags=["leaderboard"])
     async def leaderboard(task: str) -> Response:

@@ -23,11 +23,10 @@ from football_bench import leaderboard as lb
 from football_bench.constants import REPO_ROOT
 from football_bench.service.jobs import board_version, latest_entries
 from football_bench.service.models import Entry, Job
+from football_bench.tasks import TASKS, get_task
 
 log = logging.getLogger("football_bench.service")
 MEDIA = REPO_ROOT / "docs" / "media"
-TASKS = {task_id.split("-")[0].lower(): task_id for task_id in lb.TASK_IDS}
-"""Short task names ("pass") and their ids ("Pass-v0")."""
 
 
 @dataclass
@@ -43,7 +42,7 @@ def write_entries(docs: list[dict[str, Any]], root: Path) -> list[Path]:
     """Lay ``docs`` out as leaderboard entries under ``root`` (``entries/<task>/<slug>.verified.json``)."""
     paths = []
     for doc in docs:
-        task = doc["task"]["id"].split("-")[0].lower()
+        task = get_task(doc["task"]["id"]).name
         path = root / "entries" / task / f"{lb.slug(doc['agent']['name'])}.verified.json"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
@@ -101,7 +100,8 @@ class Board:
             jobs = {job.id: job for job in session.scalars(select(Job).where(Job.id.in_({e.job_id for e in entries})))}
         snapshot = Snapshot(version)
         with tempfile.TemporaryDirectory(prefix="football-bench-board-") as scratch:
-            for name, task_id in TASKS.items():
+            for name, task in TASKS.items():
+                task_id = task.id
                 mine = [e for e in entries if e.task_id == task_id]
                 root = self._root(Path(scratch) / name)
                 write_entries([e.doc for e in mine], root)

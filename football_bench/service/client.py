@@ -9,7 +9,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from football_bench.service.board import TASKS, write_entries
+from football_bench.service.board import write_entries
+from football_bench.tasks import TASKS
 
 TOKEN_ENV = "FOOTBALL_BENCH_TOKEN"
 POLL_S = 1.0

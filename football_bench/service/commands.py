@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 
 from football_bench.constants import REPO_ROOT
+from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
+from football_bench.tasks import TASKS
 
 DEFAULT_DATA = Path("service-data")
 DATABASE_ENV = "FOOTBALL_BENCH_DATABASE"
@@ -39,8 +41,6 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 
 def _worker_options(parser: argparse.ArgumentParser) -> None:
-    from football_bench.cli import _add_sandbox_options
-
     parser.add_argument("--hidden-seed-file", type=Path, help="the hidden seed (or FOOTBALL_BENCH_HIDDEN_SEED[_FILE])")
     parser.add_argument(
         "--signing-key",
@@ -61,7 +61,7 @@ def _worker_options(parser: argparse.ArgumentParser) -> None:
         default=10,
         help="the worker's niceness: evaluations yield the CPU to the server (default 10)",
     )
-    _add_sandbox_options(parser)
+    add_agent_process_options(parser)
 
 
 def add_serve_parser(sub: argparse._SubParsersAction) -> None:
@@ -93,7 +93,7 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
 def add_submit_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("to a submission service (SPEC §11)")
     group.add_argument("--server", help="the service's URL: upload the agent (.py, or .zip with its weights)")
-    group.add_argument("--task", choices=["pass", "chip", "all"], default="all")
+    group.add_argument("--task", choices=[*TASKS, "all"], default="all")
     group.add_argument("--name", help="the agent's name on the leaderboard (default: the file's name)")
     group.add_argument("--description", default="")
     group.add_argument("--token-file", type=Path, help="file holding the API token (default: FOOTBALL_BENCH_TOKEN)")
@@ -187,7 +187,6 @@ def _serve(args: argparse.Namespace) -> int:
 
 def _worker(args: argparse.Namespace) -> int:
     _require("sqlalchemy", "alembic")
-    from football_bench.cli import _limits
     from football_bench.evaluation.sandbox import resolve_isolation
     from football_bench.service.db import check_migrated, connect, sessions
     from football_bench.service.worker import Worker, WorkerConfig, load_verifier
@@ -207,7 +206,7 @@ def _worker(args: argparse.Namespace) -> int:
     config = WorkerConfig(
         data=args.data,
         isolation=isolation,
-        limits=_limits(args),
+        limits=limits_from_args(args),
         lease_s=args.lease,
         poll_s=args.poll,
         max_attempts=args.max_attempts,

@@ -1,4 +1,4 @@
-"""The action of both tasks (SPEC §3): a normalized 6-vector mapped to the ball's take-off
+"""The action of every task (SPEC §3): a normalized 6-vector mapped to the ball's take-off
 velocity and spin, and back.
 
     v = 34 (a0, a1, (a2 + 1) / 2) m/s, scaled down to |v| = 34 if longer   (so v_z >= 0)
@@ -32,6 +32,11 @@ def _check(name: str, x: np.ndarray, width: int) -> np.ndarray:
 def _cap(vectors: np.ndarray, limit: float) -> np.ndarray:
     norm = np.linalg.norm(vectors, axis=1, keepdims=True)
     return vectors * np.minimum(1.0, limit / np.maximum(norm, 1e-300))
+
+
+def cap_speed(vel_mps: np.ndarray) -> np.ndarray:
+    """Take-off velocities ``(n, 3)`` [m/s], scaled down to the action space's speed cap where faster."""
+    return _cap(vel_mps, C.MAX_SPEED_MPS)
 
 
 def action_to_kick(action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

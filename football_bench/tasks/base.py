@@ -1,14 +1,19 @@
 """What every task shares: states, the batched flight of (state, action) pairs, outcomes.
 
-A task knows states, events, rewards and success; it knows nothing of RL libraries. The
-simulator is an :class:`~football_bench.physics.Engine`, chosen by name.
+A task is the whole definition of one benchmark problem, in one module: its observation,
+state sampler, events, reward and success, its reliability states, its seed key, the paper's
+figures for it, its scene and the poses of the scene's moving bodies, its gymnasium page, its
+hand-made kick laws and how plots show where its kicks end. Every registry of the package
+(gymnasium ids, command-line choices, leaderboard, reproduction, plots, renders) is derived
+from :data:`football_bench.tasks.TASKS`. A task knows nothing of RL libraries. The simulator
+is an :class:`~football_bench.physics.Engine`, chosen by name.
 """
 
 from __future__ import annotations
 
 import functools
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
@@ -16,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from football_bench.physics import Engine, FlightParams, FlightResult, make_engine
-from football_bench.tasks.action import action_to_kick, mirror_actions
+from football_bench.tasks.action import action_to_kick, kick_to_action, mirror_actions
 
 TIME_COST_REF_SPM: float = 0.055
 """t_0 of eqs. 40 and 48: the expected unit time cost [s/m]."""
@@ -59,29 +64,93 @@ class Outcome:
     extras: dict[str, np.ndarray] = field(default_factory=dict)
     """Task-specific figures of each flight (Shot: the keeper margin [m]), passed on in ``info``."""
 
+    def _map(self, f: Callable[[np.ndarray], np.ndarray]) -> Outcome:
+        return Outcome(
+            f(self.reward),
+            {k: f(v) for k, v in self.terms.items()},
+            f(self.success),
+            f(self.event),
+            f(self.end_pos_m),
+            f(self.t_f_s),
+            f(self.t_s_spm),
+            f(self.delta),
+            {k: f(v) for k, v in self.params.items()},
+            {k: f(v) for k, v in self.extras.items()},
+        )
+
     def reshape(self, *shape: int) -> Outcome:
         """The same flights with leading shape ``shape`` (e.g. ``(n * K,)`` to ``(n, K)`` and back)."""
         lead = self.reward.ndim
+        return self._map(lambda a: a.reshape(*shape, *a.shape[lead:]))
 
-        def r(a: np.ndarray) -> np.ndarray:
-            return a.reshape(*shape, *a.shape[lead:])
-
-        return Outcome(
-            r(self.reward),
-            {k: r(v) for k, v in self.terms.items()},
-            r(self.success),
-            r(self.event),
-            r(self.end_pos_m),
-            r(self.t_f_s),
-            r(self.t_s_spm),
-            r(self.delta),
-            {k: r(v) for k, v in self.params.items()},
-            {k: r(v) for k, v in self.extras.items()},
-        )
+    def row(self, i: int) -> Outcome:
+        """The flights of row ``i`` (leading shape ``(n, K)`` to ``(K,)``)."""
+        return self._map(lambda a: a[i])
 
     def event_names(self) -> np.ndarray:
         names = np.array([e.name.lower() for e in TaskEvent])
         return names[self.event]
+
+
+KickLaw = Callable[[np.ndarray], np.ndarray]
+"""A hand-made kick law: observations ``(n, obs_dim)`` [SI units] to normalized actions ``(n, 6)``."""
+
+
+def spinless(velocity: Callable[[np.ndarray], np.ndarray]) -> KickLaw:
+    """The kick law of take-off velocities [m/s] ``velocity(obs)`` without spin."""
+
+    def law(obs: np.ndarray) -> np.ndarray:
+        vel = velocity(obs)
+        return kick_to_action(vel, np.zeros_like(vel))
+
+    return law
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Where a moving body of a task's scene is: position [m] and orientation (quaternion w, x, y, z)."""
+
+    pos: tuple[float, float, float]
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Outline:
+    """A shape of a task's target in the plane its plots show ends in: a ``"circle"`` (``size``: its
+    radius) centred at ``xy``, or a ``"rect"`` (``size``: width, height) with its lower left corner at ``xy``."""
+
+    kind: str
+    xy: tuple[float, float]
+    size: tuple[float, ...]
+    dashed: bool = False
+
+
+@dataclass(frozen=True)
+class EndView:
+    """Where flights ended, as the task's plots show them against its target (the task draws nothing)."""
+
+    points: np.ndarray
+    """``(n, 2)``: each flight's end in the plot's plane."""
+    placed: np.ndarray
+    """``(n,)`` bool: the flights a landing plot places; it counts the others by event."""
+    xlabel: str
+    ylabel: str
+    limits: tuple[tuple[float, float], tuple[float, float]] | None = None
+    """The landing plot's axis limits (None: fitted to the points)."""
+    unplaced: str = ""
+    """How a landing plot names the flights it does not place."""
+
+
+@dataclass(frozen=True)
+class StateBreakdown:
+    """A figure of each state to break test successes down by, in bins (a table of ``docs/results.md``)."""
+
+    label: str
+    """The table's first header cell, e.g. ``"side states (dr 1 or 3), x from"``."""
+    values: np.ndarray
+    """``(n,)``: the figure of each state; NaN for a state the table leaves out."""
+    edges: np.ndarray
+    """Bin edges: bin i holds ``edges[i] <= value < edges[i + 1]``."""
 
 
 @functools.cache
@@ -90,16 +159,28 @@ def _engine(name: str, scene_xml: Path) -> Engine:
 
 
 class Task(ABC):
-    """A one-kick task: state distribution, flight events, reward and success."""
+    """A one-kick task: state distribution, flight events, reward and success, and all the rest a
+    benchmark task is (see the module docstring). A subclass sets the attributes below."""
 
     id: str
-    """Versioned id, e.g. ``"Pass-v0"``."""
+    """Versioned id ``<Name>-v<version>``; the name is its first part in lower case."""
     name: str
+    """Short name: the command line's ``--task``, the leaderboard's and the runs' folder names."""
     version: int
     obs_names: tuple[str, ...]
     obs_low: np.ndarray
     obs_high: np.ndarray
     scene_xml: Path
+    """The MJCF scene the MuJoCo engine flies in and the renderer draws."""
+    seed_key: int
+    """Keys the task's evaluation streams (``Seed.streams``): fixed forever, unique among the tasks."""
+    reliability_labels: tuple[str, ...]
+    """One label per reliability state (``reliability_states``), in their order."""
+    doc: str
+    """The task's page: the gymnasium environment's class docstring."""
+    paper: Mapping[str, Mapping[str, float | None]] | None = None
+    """The paper's figures by algorithm (``"IRRL"``: ``{"Re": ..., "R_r": ..., "t_a": ...}``, fractions and
+    s/m, None where it gives none); None for a task the paper does not have."""
 
     @property
     def obs_dim(self) -> int:
@@ -116,6 +197,32 @@ class Task(ABC):
     @abstractmethod
     def outcome(self, states: np.ndarray, result: FlightResult, params: FlightParams) -> Outcome:
         """Events, reward terms and success of flights ``result`` from ``states`` (one row each)."""
+
+    @abstractmethod
+    def reliability_states(self) -> np.ndarray:
+        """SPEC §7's reliability states ``(len(reliability_labels), obs_dim)``, each flown 200 times."""
+
+    @abstractmethod
+    def end_view(self, states: np.ndarray, outcome: Outcome) -> EndView:
+        """Where the flights of ``outcome`` (one per row of ``states``, shape ``(n,)``) ended, for plots."""
+
+    def outlines(self, state: np.ndarray | None = None) -> tuple[Outline, ...]:
+        """The target's shapes in the plane of ``end_view``; with ``state``, that state's own parts too."""
+        return ()
+
+    def scene_poses(self, state: np.ndarray, t_s: float, end_m: np.ndarray) -> dict[str, Pose]:
+        """The poses of the scene's mocap bodies (by body name) at flight time ``t_s`` from ``state``, for a
+        flight that ends at ``end_m`` [m] (a body may react to the kick). None move: ``{}``."""
+        return {}
+
+    def kick_laws(self) -> dict[str, KickLaw]:
+        """The task's hand-made kick laws by name (``"heuristic"``: the vacuum-ballistic reference agent);
+        the agents of ``football_bench.kicks`` and a training config's ``start_agent`` name them."""
+        return {}
+
+    def breakdown(self, states: np.ndarray) -> StateBreakdown | None:
+        """A figure of the states to break test successes down by (``docs/results.md``); None: no table."""
+        return None
 
     def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The states with those of one side mirrored onto the other in the plane x = 0, and which were

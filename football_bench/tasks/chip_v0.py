@@ -6,26 +6,60 @@ The goal line is the plane y = 0, the goal centre (0, 0, 1.22) with |x| <= 3.66 
 ``dr`` says how to pass it: 1 on the -x side, 2 over the top, 3 on the +x side.
 
 Pieces: :meth:`ChipTask.sample_states` (initialize), the state itself is the observation,
-:func:`wall_breach` and :meth:`ChipTask.outcome` (events, reward and success).
+:func:`wall_breach` and :meth:`ChipTask.outcome` (events, reward and success), :func:`chip_kicks`
+and :func:`curl_kicks` (the hand-made kick laws).
 """
 
 from __future__ import annotations
+
+from typing import ClassVar
 
 import numpy as np
 
 from football_bench import constants as K
 from football_bench.physics import Event, FlightParams, FlightResult
-from football_bench.tasks.base import Outcome, Task, TaskEvent, time_reward
+from football_bench.physics import constants as C
+from football_bench.tasks.action import cap_speed, kick_to_action
+from football_bench.tasks.base import (
+    EndView,
+    KickLaw,
+    Outcome,
+    Outline,
+    Pose,
+    StateBreakdown,
+    Task,
+    TaskEvent,
+    spinless,
+    time_reward,
+)
+from football_bench.tasks.goal import (
+    GOAL_CENTRE_M,
+    GOAL_FRAME,
+    GOAL_HALF_WIDTH_M,
+    GOAL_HEIGHT_M,
+    goal_plane_view,
+    in_frame,
+)
 
+WALL_BODY = "wall/wall"
+"""The scene's mocap body that ``scene_poses`` moves."""
 X_RANGE_M = (-20.0, 20.0)
 Y_RANGE_M = (-25.0, -15.0)
 WALL_DISTANCE_RANGE_M = (9.15, 11.0)
 WALL_HALF_WIDTH_M = 3.0
 WALL_HALF_HEIGHT_M = 1.2
-GOAL_CENTRE_M = np.array([0.0, 0.0, 1.22])
-GOAL_HALF_WIDTH_M = 3.66
-GOAL_HEIGHT_M = 2.44
 WALL_PLANE, GOAL_PLANE = 0, 1
+RELIABILITY_BALL_M = np.array([-10.0, -20.0])
+RELIABILITY_WALL_DISTANCE_M = 9.15
+SIDE_BINS_M = np.arange(-20.0, 20.1, 5.0)
+"""Bins of the side states' x (mirrored to dr = 1) in the side-state table of ``docs/results.md``."""
+
+SIDE_ELEVATION = np.radians(15.0)
+WALL_CLEARANCE_M = 0.5
+CURL_SPEED_MPS = 22.0
+CURL_ELEVATION = np.radians(26.0)
+CURL_AIM_OFF = np.radians(21.0)
+"""Azimuth of the curled kick off the line to the goal centre, towards the side the ball must pass."""
 
 
 def wall_breach(dr: np.ndarray, x_f: np.ndarray, z_f: np.ndarray, x_w: np.ndarray, z_w: np.ndarray) -> np.ndarray:
@@ -57,6 +91,64 @@ def wall_reward(dr: np.ndarray, x_f: np.ndarray, z_f: np.ndarray, x_w: np.ndarra
     )
 
 
+def chip_kicks(obs: np.ndarray) -> np.ndarray:
+    """Velocity [m/s] of a vacuum lob 0.5 m over the wall to the goal centre (dr = 2), or of a 15-degree
+    kick straight past the wall's required side to the nearest goal point that allows it: the heuristic
+    kick law, whose misses show how much drag and Magnus lift matter."""
+    g, goal_z = C.GRAVITY_MPS2, GOAL_CENTRE_M[2]
+    x0, y0, dr, x_w, y_w, z_w = obs[:, 0], obs[:, 1], obs[:, 3], obs[:, 4], obs[:, 5], obs[:, 6]
+    frac = (y_w - y0) / -y0  # share of the way to the goal line at which the wall plane lies
+    side = np.where(dr == 1, -1.0, 1.0)
+    # The goal-line point whose straight path passes the wall's edge with 0.3 m to spare.
+    x_edge = x_w + side * (3.0 + 0.3)
+    x_t = np.where(dr == 2, 0.0, np.clip(x0 + (x_edge - x0) / frac, -3.3, 3.3))
+    target = np.column_stack([x_t, np.zeros_like(x_t)])
+    offset = target - np.column_stack([x0, y0])
+    s_g = np.linalg.norm(offset, axis=1)
+    heading = offset / s_g[:, None]
+    s_w = frac * s_g
+    # Lob: z(s) = a s - b s^2 through (s_w, top + clearance) and (s_g, goal centre height).
+    z1 = 2.0 * z_w + WALL_CLEARANCE_M
+    b = (z1 * s_g - goal_z * s_w) / (s_w * s_g * (s_g - s_w))
+    a = (z1 + b * s_w**2) / s_w
+    lob_angle = np.arctan(a)
+    lob_speed = np.sqrt(g / (2.0 * b * np.cos(lob_angle) ** 2))
+    side_speed = np.sqrt(g * s_g**2 / (2 * np.cos(SIDE_ELEVATION) ** 2 * (s_g * np.tan(SIDE_ELEVATION) - goal_z)))
+    angle = np.where(dr == 2, lob_angle, SIDE_ELEVATION)
+    speed = np.where(dr == 2, lob_speed, side_speed)
+    vel = np.column_stack([(speed * np.cos(angle))[:, None] * heading, speed * np.sin(angle)])
+    return cap_speed(vel)
+
+
+def curl_kicks(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity [m/s] and spin [rad/s] of a 22 m/s kick at 26 degrees, aimed 21 degrees off the line to
+    the goal centre towards the required side, with the spin cap's sidespin about the vertical that curls
+    it back (computed for every state, dr = 2 included)."""
+    side = np.where(obs[:, 3] == 3, -1.0, 1.0)
+    azimuth = np.arctan2(-obs[:, 1], -obs[:, 0]) + side * CURL_AIM_OFF
+    horizontal = CURL_SPEED_MPS * np.cos(CURL_ELEVATION)
+    vel = np.column_stack(
+        [
+            horizontal * np.cos(azimuth),
+            horizontal * np.sin(azimuth),
+            np.full(len(obs), CURL_SPEED_MPS * np.sin(CURL_ELEVATION)),
+        ]
+    )
+    spin = np.zeros_like(vel)
+    spin[:, 2] = -side * C.MAX_SPIN_RADPS
+    return vel, spin
+
+
+def curl_law(obs: np.ndarray) -> np.ndarray:
+    """The curl kick law (``agents/curl.py``, where IRRL's actor starts): ``curl_kicks`` beside the wall
+    (dr = 1, 3), the heuristic's lob over it (dr = 2). One kick shape for every distance: it shows how far
+    a hand-made curl gets."""
+    vel = chip_kicks(obs)
+    lob = kick_to_action(vel, np.zeros_like(vel))
+    curl = kick_to_action(*curl_kicks(obs))
+    return np.where((obs[:, 3] == 2)[:, None], lob, curl)
+
+
 def goal_accuracy_reward(end: np.ndarray) -> np.ndarray:
     """Eq. 47, r23a, at the goal-plane crossing: wide first, then over the bar, else in the frame."""
     dx = np.abs(end[:, 0] - GOAL_CENTRE_M[0])
@@ -77,7 +169,44 @@ class ChipTask(Task):
     # z0 may be any height under the ceiling and z_w any half-height up to 2.4 m; v0 draws 0 and 1.2.
     obs_low = np.array([-20.0, -25.0, 0.0, 1.0, -20.0, -25.0, 0.0])
     obs_high = np.array([20.0, -15.0, 12.0, 3.0, 20.0, 0.0, 2.4])
-    scene_xml = K.SCENE_CHIP_XML
+    scene_xml = K.ASSETS_DIR / "scene_chip.xml"
+    seed_key = 2
+    reliability_labels = ("dr=1 (-x side)", "dr=2 (over)", "dr=3 (+x side)")
+    paper: ClassVar[dict[str, dict[str, float | None]]] = {
+        "IRRL": {"Re": 0.977, "R_r": 0.9933, "t_a": None},
+        "DDPG": {"Re": 0.911, "R_r": 0.9617, "t_a": None},
+        "PPO": {"Re": 0.241, "R_r": None, "t_a": None},
+    }
+    doc = """``football_bench/Chip-v0``: a free kick over or around a human wall into the goal (Scenario 2).
+
+    ## Observation space
+    ``Box(7,)`` float32: ``(x0, y0, z0, dr, x_w, y_w, z_w)``: take-off point [m]
+    (x0 in [-20, 20], y0 in [-25, -15], z0 = 0), direction requirement dr (1: pass the wall on
+    its -x side, 2: over it, 3: on its +x side) and the wall's centre [m] (z_w = 1.2, the
+    wall's top at 2 z_w). The goal line is y = 0, the goal 7.32 m x 2.44 m centred on x = 0.
+
+    ## Action space
+    ``Box(-1, 1, (6,))``: ``v = 34 (a0, a1, (a2 + 1) / 2)`` m/s, ``w = 62.8 (a3, a4, a5)`` rad/s,
+    each capped at its magnitude limit (``football_bench.tasks.action_to_kick``).
+
+    ## Reward
+    First event wins: ground or ceiling, ``R21 = -2 delta`` (delta against the goal centre);
+    crossing the wall plane in breach of dr, ``R22`` (eq. 46, four branches); crossing the goal
+    plane, ``R23 = r23a / 2 + r23b / 2`` (eqs. 47-49). ``info`` holds ``reward_miss``,
+    ``reward_wall``, ``reward_goal_accuracy`` and ``reward_goal_time`` (summing to the reward),
+    ``delta``, ``t_f``, ``t_s`` (t_f / d_d), ``event`` (``ground``, ``ceiling``, ``wall``,
+    ``goal_plane``), ``end_pos``, ``is_success`` and the flight's parameters.
+
+    ## Episode end
+    After one step. Success: the goal plane crossed with ``|x| < 3.66`` and ``0 < z < 2.44``,
+    the wall rule met on the way.
+
+    ## Arguments
+    ``engine`` ("fast" or "mujoco"), ``render_mode`` (None, "rgb_array" or "rgb_array_list").
+
+    ## Version history
+    v0: the paper's scenario as specified in SPEC.md version 0.
+    """
 
     def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """x0 ~ U[-20, 20], y0 ~ U[-25, -15], z0 = 0; the wall's centre on the segment from the
@@ -139,11 +268,10 @@ class ChipTask(Task):
             "goal_accuracy": np.where(at_goal, 0.5 * goal_accuracy_reward(end), 0.0),
             "goal_time": np.where(at_goal, 0.5 * time_reward(t_s), 0.0),
         }
-        in_frame = (np.abs(end[:, 0]) < GOAL_HALF_WIDTH_M) & (end[:, 2] > 0.0) & (end[:, 2] < GOAL_HEIGHT_M)
         return Outcome(
             reward=terms["miss"] + terms["wall"] + terms["goal_accuracy"] + terms["goal_time"],
             terms=terms,
-            success=at_goal & in_frame,
+            success=at_goal & in_frame(end),
             event=event,
             end_pos_m=end,
             t_f_s=t_f,
@@ -151,3 +279,35 @@ class ChipTask(Task):
             delta=delta,
             params=params.as_dict(),
         )
+
+    def reliability_states(self) -> np.ndarray:
+        """Ball at (-10, -20, 0), the wall 9.15 m away on the line to the goal, dr = 1, 2, 3."""
+        ball = RELIABILITY_BALL_M
+        wall = ball + RELIABILITY_WALL_DISTANCE_M * (-ball) / np.linalg.norm(ball)
+        return np.array([[*ball, 0.0, dr, *wall, WALL_HALF_HEIGHT_M] for dr in (1.0, 2.0, 3.0)])
+
+    def scene_poses(self, state: np.ndarray, t_s: float, end_m: np.ndarray) -> dict[str, Pose]:
+        """The wall, standing where the state puts it."""
+        return {WALL_BODY: Pose((float(state[4]), float(state[5]), 0.0))}
+
+    def kick_laws(self) -> dict[str, KickLaw]:
+        return {"heuristic": spinless(chip_kicks), "curl": curl_law}
+
+    def end_view(self, states: np.ndarray, outcome: Outcome) -> EndView:
+        return goal_plane_view(outcome)
+
+    def outlines(self, state: np.ndarray | None = None) -> tuple[Outline, ...]:
+        """The goal frame; with a state, its wall's face too (dashed)."""
+        if state is None:
+            return (GOAL_FRAME,)
+        wall = Outline(
+            "rect", (float(state[4]) - WALL_HALF_WIDTH_M, 0.0), (2 * WALL_HALF_WIDTH_M, 2 * float(state[6])), True
+        )
+        return GOAL_FRAME, wall
+
+    def breakdown(self, states: np.ndarray) -> StateBreakdown:
+        """The side states (dr = 1 or 3) by the ball's x in the frame mirrored to dr = 1 (x < 0: the edge it
+        must pass is the wall's outer one, away from the goal); dr = 2 states are left out."""
+        dr = states[:, 3]
+        x = np.where(dr == 1, states[:, 0], -states[:, 0])
+        return StateBreakdown("side states (dr 1 or 3), x from", np.where(dr == 2, np.nan, x), SIDE_BINS_M)

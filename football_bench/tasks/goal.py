@@ -1,0 +1,35 @@
+"""The goal that the free-kick tasks aim at, and how their plots show a kick's end against it.
+
+The goal line is the plane y = 0; the goal's centre is (0, 0, 1.22), its frame |x| <= 3.66 and
+0 < z < 2.44. The events are evaluated on the ball centre.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from football_bench.tasks.base import EndView, Outcome, Outline, TaskEvent
+
+GOAL_CENTRE_M = np.array([0.0, 0.0, 1.22])
+GOAL_HALF_WIDTH_M = 3.66
+GOAL_HEIGHT_M = 2.44
+GOAL_FRAME = Outline("rect", (-GOAL_HALF_WIDTH_M, 0.0), (2 * GOAL_HALF_WIDTH_M, GOAL_HEIGHT_M))
+"""The goal frame in the goal plane (x, z)."""
+
+
+def in_frame(end: np.ndarray) -> np.ndarray:
+    """Whether the goal-plane crossings ``end`` ``(n, 3)`` [m] lie inside the frame."""
+    return (np.abs(end[:, 0]) < GOAL_HALF_WIDTH_M) & (end[:, 2] > 0.0) & (end[:, 2] < GOAL_HEIGHT_M)
+
+
+def goal_plane_view(outcome: Outcome) -> EndView:
+    """Ends in the goal plane (x, z); a landing plot places the flights that reached it."""
+    end = outcome.end_pos_m
+    return EndView(
+        points=end[:, [0, 2]],
+        placed=outcome.event == TaskEvent.GOAL_PLANE,
+        xlabel="x at the goal line [m]",
+        ylabel="z at the goal line [m]",
+        limits=((-12.0, 12.0), (0.0, 8.0)),
+        unplaced="not at the goal plane",
+    )
