@@ -60,7 +60,7 @@ BUDGETS = {
     "smoke": Budget("smoke", 3_072, 60.0, 1_024, 200, hidden=(64, 64)),
     "full": Budget("full", 300_000, 900.0, 10_000, 1_000),
 }
-"""smoke: a few minutes for all 45 runs with small networks, to show the machinery works (its
+"""smoke: minutes for all the runs with small networks, to show the machinery works (its
 figures are not results). full: the paper's budget of 300k training states per run (Table 5), with the
 15-minute training budget of the IRRL issue."""
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -109,7 +111,11 @@ def test_baseline_run_is_evaluated_through_the_contract(algorithm, tmp_path):
     np.testing.assert_allclose(agent.act(states), model.predict(states, deterministic=True)[0], atol=1e-6)
     out = tmp_path / "result.json"
     assert main(["evaluate", str(run_dir / "policy.pt"), "--task", "pass", "--out", str(out), "--quiet"]) == 0
-    assert read_result(out)["agent"]["training_samples"] == summary["samples"]
+    recorded = read_result(out)["agent"]
+    assert recorded["training_samples"] == summary["samples"] and recorded["name"] == algorithm
+    # The result records the policy itself, not the agent file written for it.
+    assert Path(recorded["file"]) == (run_dir / "policy.pt").resolve()
+    assert recorded["sha256"] == hashlib.sha256((run_dir / "policy.pt").read_bytes()).hexdigest()
 
 
 def test_baseline_is_seeded_and_resumes(tmp_path):

@@ -3,13 +3,25 @@
 from __future__ import annotations
 
 import fcntl
+from pathlib import Path
 
 import imageio.v3 as iio
 import numpy as np
 import pytest
 
 from football_bench.cli import main
-from football_bench.reproduce import ALGORITHMS, BEGIN, END, iqm_interval, write_report
+from football_bench.reproduce import (
+    ALGORITHMS,
+    BEGIN,
+    BUDGETS,
+    CEILING_RESULTS,
+    END,
+    iqm_interval,
+    plan,
+    trains_on,
+    write_report,
+)
+from football_bench.tasks import TASKS
 
 
 def test_iqm_and_bootstrap_over_seeds():
@@ -60,20 +72,23 @@ def test_two_run_reproduction_resumes_and_reports(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_smoke_reproduction_end_to_end(tmp_path, capsys):
-    """The CI run of ``reproduce --budget smoke``: 7 algorithms x 2 tasks and irrl-scratch on Chip-v0, x 3 seeds,
-    tables and plots."""
+    """The CI run of ``reproduce --budget smoke``: every algorithm on every task (irrl-scratch where the task has
+    its config), x 3 seeds, tables and plots."""
     out = tmp_path / "smoke"
     assert main(["reproduce", "--budget", "smoke", "--jobs", "2", "--out", str(out)]) == 0
     report = (out / "results.md").read_text()
     assert "SMOKE BUDGET: these figures are not results" in report
-    assert "45 of 45 runs finished." in report
-    for task in ("Pass-v0", "Chip-v0"):
-        section = report.split(f"### {task}")[1].split("###")[0]
+    n_runs = len(plan(BUDGETS["smoke"], ALGORITHMS, tuple(TASKS)))
+    assert n_runs == 3 * (7 * len(TASKS) + 1) and f"{n_runs} of {n_runs} runs finished." in report
+    for task in TASKS.values():
+        section = report.split(f"### {task.id}")[1].split("###")[0]
         for algorithm in ALGORITHMS:
-            present = algorithm != "irrl-scratch" or task == "Chip-v0"  # Pass-v0's IRRL starts at random already
-            assert (f"| **{algorithm}** | 3 |" in section) == present, (task, algorithm)
-        assert "paper: irrl" in section and "model-based ceiling" in section
-        image = iio.imread(out / f"reproduce_smoke_{task.split('-')[0].lower()}.png")
+            assert (f"| **{algorithm}** | 3 |" in section) == trains_on(algorithm, task.name), (task.id, algorithm)
+        assert ("paper: irrl" in section) == (task.paper is not None)
+        ceiling = Path(str(CEILING_RESULTS).format(task=task.name)).is_file()
+        assert ("model-based ceiling" in section) == ceiling
+        assert ("The paper has no figures for this task." in section) == (task.paper is None)
+        image = iio.imread(out / f"reproduce_smoke_{task.name}.png")
         assert image.shape[0] > 300 and image.std() > 0
     for run in out.glob("runs/*"):
         resources = (run / "resources.json").read_text()
@@ -82,7 +97,7 @@ def test_smoke_reproduction_end_to_end(tmp_path, capsys):
     stamp = (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns
     capsys.readouterr()
     assert main(["reproduce", "--budget", "smoke", "--out", str(out)]) == 0
-    assert "45 of 45 runs already trained; 0 to go" in capsys.readouterr().out
+    assert f"{n_runs} of {n_runs} runs already trained; 0 to go" in capsys.readouterr().out
     assert (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns == stamp
     assert (out / "results.md").read_text() == report
     # a second reproduction into the same folder is refused while one trains there

@@ -264,7 +264,7 @@ def _symlink() -> zipfile.ZipInfo:
         ({"name": "<b>x</b>"}, "agent.py", b"x = 1\n", "name: "),
         ({"name": "x" * 65}, "agent.py", b"x = 1\n", "name: 65 characters"),
         ({"name": "line\nbreak"}, "agent.py", b"x = 1\n", "name: "),
-        ({"name": "ok", "task": "shot"}, "agent.py", b"x = 1\n", "task: 'shot' is not a task"),
+        ({"name": "ok", "task": "shoot"}, "agent.py", b"x = 1\n", "task: 'shoot' is not a task"),
         ({"name": "ok", "description": "d" * 2001}, "agent.py", b"x = 1\n", "description: 2001 characters"),
         ({"name": "ok"}, "agent.exe", b"MZ", "send an agent .py file or a .zip"),
         ({"name": "ok"}, "agent.py", b"\xff\xfe\x00", "not UTF-8"),
