@@ -19,7 +19,7 @@ from football_bench.evaluation import evaluate, read_result, task_spec, write_re
 from football_bench.evaluation.report import format_result
 from football_bench.kicks import HeuristicAgent
 from football_bench.physics import Event, FlightParams, FlightResult
-from football_bench.render import SceneRenderer, render_kicks
+from football_bench.render import SceneRenderer
 from football_bench.tasks import (
     TASKS,
     EndView,
@@ -184,8 +184,11 @@ def test_evaluation_command_line_and_leaderboard_take_it(task, tmp_path, capsys)
 
 
 def test_the_renderer_poses_its_scene(task, monkeypatch):
-    frames = render_kicks(task, HeuristicAgent(task_spec(task)), "lob", seed=0, width=160, height=120)
-    assert len(frames) > 10 and frames[-1].std() > 5
+    env = gym.make("football_bench/Target-v0", render_mode="rgb_array")
+    obs, _ = env.reset(seed=0)
+    before = env.render()
+    env.step(lob(obs[None].astype(np.float64))[0].astype(np.float32))
+    assert before.std() > 5 and not np.array_equal(before, env.render())
     renderer = SceneRenderer(task, 160, 120)
     state = task.reliability_states()[1]
     renderer.place(state, np.array([0.0, 0.0, 0.11]), 0.0, state[:3])

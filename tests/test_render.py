@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import imageio.v3 as iio
 import numpy as np
 import pytest
@@ -128,10 +129,15 @@ def test_the_keeper_dives_in_the_render():
 
 
 @pytest.mark.parametrize("name", list(TASKS))
-def test_every_task_renders(name, tmp_path):
+def test_every_task_renders(name):
+    """Its scene with its bodies posed, before and at the end of the heuristic's kick (one frame each)."""
     task = get_task(name)
-    frames = render_kicks(task, HeuristicAgent(task_spec(task)), "heuristic", seed=1, width=160, height=120)
-    assert len(frames) > 10 and frames[-1].std() > 5
+    env = gym.make(f"football_bench/{task.id}", render_mode="rgb_array")
+    obs, _ = env.reset(seed=1)
+    before = env.render()
+    env.step(HeuristicAgent(task_spec(task)).act(obs[None])[0])
+    after = env.render()
+    assert before.std() > 5 and not np.array_equal(before, after)
 
 
 def test_evaluation_plots(tmp_path):
