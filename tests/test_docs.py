@@ -44,7 +44,7 @@ def test_reproduction_section_equals_its_runs(doc, tmp_path):
             if (out / "runs" / run.name / "result.json").is_file()
         )
     )
-    assert tasks == ("pass", "chip")
+    assert {"pass", "chip"} <= set(tasks)  # and Shot-v0 once its runs are in
     text = report(plan(budget, ALGORITHMS, tasks), budget, out, tmp_path / "results.md", tmp_path / "media")
     assert doc[doc.index(BEGIN) : doc.index(END) + len(END)] == text.rstrip("\n")
 
