@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,10 +20,11 @@ from football_bench.algorithms.baselines import (
     BoxScaler,
     train_baseline,
 )
+from football_bench.algorithms.policy import policy_agent
 from football_bench.cli import main
 from football_bench.envs.gym_env import KickVectorEnv
 from football_bench.envs.sb3_vec_env import KickSb3VecEnv
-from football_bench.evaluation import load_agent, read_result, task_spec
+from football_bench.evaluation import read_result, task_spec
 from football_bench.tasks import get_task
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
@@ -29,7 +32,9 @@ pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 def tiny(algorithm: str, **kw) -> BaselineConfig:
     """A config of the algorithm's file, shrunk to seconds: small networks, few states."""
-    config = BaselineConfig.for_algorithm(algorithm, total_samples=768, eval_every_samples=256, **kw)
+    config = BaselineConfig.for_algorithm(
+        algorithm, **{"task": "pass", "total_samples": 768, "eval_every_samples": 256, **kw}
+    )
     sb3 = dict(config.sb3)
     if algorithm == "ppo":
         sb3.update(n_steps=16, batch_size=64, n_epochs=2)
@@ -100,13 +105,17 @@ def test_baseline_run_is_evaluated_through_the_contract(algorithm, tmp_path):
     assert saved["algorithm"] == algorithm and not any(k.startswith(CRITIC_PREFIXES) for k in saved["state_dict"])
     # the acting network alone acts exactly as the trained model does
     task = get_task("pass")
-    agent = load_agent(run_dir / "policy.pt", task_spec(task)).agent
+    agent = policy_agent(run_dir / "policy.pt", task_spec(task))
     states = task.sample_states(np.random.default_rng(1), 64).astype(np.float32)
     model = BaselineRun(tiny(algorithm), run_dir, resume=True, progress=False).model
     np.testing.assert_allclose(agent.act(states), model.predict(states, deterministic=True)[0], atol=1e-6)
     out = tmp_path / "result.json"
     assert main(["evaluate", str(run_dir / "policy.pt"), "--task", "pass", "--out", str(out), "--quiet"]) == 0
-    assert read_result(out)["agent"]["training_samples"] == summary["samples"]
+    recorded = read_result(out)["agent"]
+    assert recorded["training_samples"] == summary["samples"] and recorded["name"] == algorithm
+    # The result records the policy itself, not the agent file written for it.
+    assert Path(recorded["file"]) == (run_dir / "policy.pt").resolve()
+    assert recorded["sha256"] == hashlib.sha256((run_dir / "policy.pt").read_bytes()).hexdigest()
 
 
 def test_baseline_is_seeded_and_resumes(tmp_path):

@@ -13,7 +13,7 @@ from typing import Any
 
 import jsonschema
 
-from football_bench.tasks import TASKS
+from football_bench.tasks import TASKS, known_tasks
 
 SCHEMA_PATH = Path(__file__).with_name("result.schema.json")
 SCHEMA_NAME = "football-bench/result"
@@ -26,15 +26,9 @@ class ResultFileError(Exception):
     """A result file that cannot be used; the message says why."""
 
 
-def _validator() -> jsonschema.protocols.Validator:
-    """The schema, with the task ids of ``TASKS`` as they are now (a task registered at runtime included)."""
-    return _validator_for(tuple(sorted(task.id for task in TASKS.values())))
-
-
 @cache
-def _validator_for(task_ids: tuple[str, ...]) -> jsonschema.protocols.Validator:
+def _validator() -> jsonschema.protocols.Validator:
     schema = json.loads(SCHEMA_PATH.read_text())
-    schema["properties"]["task"]["properties"]["id"]["enum"] = list(task_ids)
     cls = jsonschema.validators.validator_for(schema)
     cls.check_schema(schema)
     return cls(schema)
@@ -51,11 +45,14 @@ def content_hash(doc: dict[str, Any]) -> str:
 
 
 def validate(doc: dict[str, Any], origin: str = "result") -> None:
-    """Raise :class:`ResultFileError` naming the first field that breaks the schema."""
+    """Raise :class:`ResultFileError` naming the first field that breaks the schema, or the task when it is
+    none of ``TASKS`` (the schema leaves the list of tasks to the registry)."""
     error = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
     if error is not None:
         where = "/".join(str(p) for p in error.absolute_path) or "(top level)"
         raise ResultFileError(f"{origin}: {where}: {error.message}")
+    if not any(doc["task"]["id"] == task.id for task in TASKS.values()):
+        raise ResultFileError(f"{origin}: task/id: {doc['task']['id']!r} is no task; known tasks: {known_tasks()}.")
 
 
 def seal(doc: dict[str, Any]) -> dict[str, Any]:
