@@ -32,20 +32,10 @@ def test_results_tables_equal_their_result_files(doc):
 
 def test_reproduction_section_equals_its_runs(doc, tmp_path):
     """The generated section of ``football-bench reproduce --budget full``, rebuilt from the committed runs of
-    the tasks it reports (a task whose runs are not in yet is added when they are, with its section)."""
+    every task."""
     budget = BUDGETS["full"]
     out = REPO_ROOT / "results" / "reproduce-full"
-    tasks = tuple(
-        t
-        for t in TASKS
-        if any(
-            run.task == t
-            for run in plan(budget, ALGORITHMS, tuple(TASKS))
-            if (out / "runs" / run.name / "result.json").is_file()
-        )
-    )
-    assert {"pass", "chip"} <= set(tasks)  # and Shot-v0 once its runs are in
-    text = report(plan(budget, ALGORITHMS, tasks), budget, out, tmp_path / "results.md", tmp_path / "media")
+    text = report(plan(budget, ALGORITHMS, tuple(TASKS)), budget, out, tmp_path / "results.md", tmp_path / "media")
     assert doc[doc.index(BEGIN) : doc.index(END) + len(END)] == text.rstrip("\n")
 
 
