@@ -1,4 +1,4 @@
-"""Shared fixtures: the two engines (built once per session), kick generators, and the
+"""Shared fixtures: the engines (built once per session), kick generators, and the
 submission service's secrets and PostgreSQL server."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from football_bench.physics import FastEngine, MujocoEngine
+from football_bench.physics import Engine, FastEngine, MujocoEngine, make_engine
 
 
 @pytest.fixture(scope="session")
@@ -20,9 +20,14 @@ def mujoco_engine() -> MujocoEngine:
     return MujocoEngine()
 
 
-@pytest.fixture(scope="session", params=["fast", "mujoco"])
-def engine(request: pytest.FixtureRequest, fast_engine: FastEngine, mujoco_engine: MujocoEngine):
-    return fast_engine if request.param == "fast" else mujoco_engine
+@pytest.fixture(scope="session")
+def torch_engine() -> Engine:
+    return make_engine("torch")
+
+
+@pytest.fixture(scope="session", params=["fast", "mujoco", "torch"])
+def engine(request: pytest.FixtureRequest) -> Engine:
+    return request.getfixturevalue(f"{request.param}_engine")
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""The simulator core: the paper's ball model, its uncertainty, and two engines that fly it.
+"""The simulator core: the paper's ball model, its uncertainty, and the engines that fly it.
 
 Knows nothing of tasks. Compiled kernels are cached on disk under a directory named by a
 hash of this package's sources, so an edited kernel is never served stale from the cache
@@ -9,13 +9,17 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numba
 
+_NO_KERNELS = {"torch_engine.py"}
+"""Sources that no compiled kernel reads: editing them must not invalidate the cache."""
+
 
 def _kernel_cache_dir() -> Path:
-    sources = sorted(Path(__file__).parent.glob("*.py"))
+    sources = sorted(p for p in Path(__file__).parent.glob("*.py") if p.name not in _NO_KERNELS)
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
     base = os.environ.get("NUMBA_CACHE_DIR") or Path.home() / ".cache" / "football_bench" / "numba"
     return Path(base) / f"{numba.__version__}-{digest}"
@@ -30,15 +34,30 @@ from football_bench.physics.flight import DEFAULT_TIMESTEP_S, Engine, FlightResu
 from football_bench.physics.mujoco_engine import MujocoEngine  # noqa: E402
 from football_bench.physics.params import FlightParams  # noqa: E402
 
-ENGINES: dict[str, type[Engine]] = {"fast": FastEngine, "mujoco": MujocoEngine}
+
+def _torch_engine() -> type[Engine]:
+    """The torch engine's class, imported only when asked for: torch is optional (the ``rl`` extra)."""
+    try:
+        from football_bench.physics.torch_engine import TorchEngine
+    except ImportError as exc:
+        raise ImportError(f"the torch engine needs torch ({exc}); install football-bench[rl].") from exc
+    return TorchEngine
+
+
+ENGINES: dict[str, Callable[[], type[Engine]]] = {
+    "fast": lambda: FastEngine,
+    "mujoco": lambda: MujocoEngine,
+    "torch": _torch_engine,
+}
+"""Engine classes by name, each behind a loader so that only the one asked for is imported."""
 
 
 def make_engine(name: str = "fast", **kwargs: object) -> Engine:
-    """An engine by name: ``"fast"`` (compiled, for training) or ``"mujoco"`` (the scene simulator)."""
-    try:
-        return ENGINES[name](**kwargs)  # type: ignore[arg-type]
-    except KeyError:
-        raise ValueError(f"unknown engine {name!r}; choose one of {sorted(ENGINES)}.") from None
+    """An engine by name: ``"fast"`` (compiled, for training), ``"mujoco"`` (the scene simulator)
+    or ``"torch"`` (batched tensors on any device: ``device=``, ``dtype=``)."""
+    if name not in ENGINES:
+        raise ValueError(f"unknown engine {name!r}; choose one of {sorted(ENGINES)}.")
+    return ENGINES[name]()(**kwargs)  # type: ignore[arg-type]
 
 
 __all__ = [

@@ -1,7 +1,10 @@
 """The paper's aerodynamic model (eqs. 21-30) as pure functions: the one force law.
 
-The compiled scalar kernels (``*_scalar``) are what both engines call inside their
-integrators; the array functions below wrap them for batched use from Python.
+The coefficient and gain formulas are written once, as plain arithmetic over packed
+parameters (``*_law`` takes the array library's exponential): numba compiles them into the
+scalar kernel (``aero_force_scalar``) that the fast and MuJoCo engines call inside their
+integrators, and the torch engine evaluates the same functions on tensors. The array
+functions at the end wrap the kernels for batched use from Python.
 All quantities are SI: speeds in m/s, spins in rad/s, forces in N.
 
 Drag and Magnus forces are evaluated in an algebraically equal form that stays finite
@@ -14,6 +17,8 @@ as the speed goes to zero (``Sp = r|w|/|v|`` diverges there while both forces va
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -26,17 +31,52 @@ _THETA = C.LIFT_SPEED_COEFF_S2PM2
 _BETA = C.LIFT_SPIN_EXPONENT
 
 
-@nb.njit(cache=True, inline="always")
-def drag_coefficient_speed_part(speed_mps: float, p: np.ndarray) -> float:
-    """Eq. 30 without its spin term ``b_r Sp``; ``p`` is a packed parameter row."""
-    a_c, v_c, v_s = p[P_DRAG], p[P_DRAG + 1], p[P_DRAG + 2]
-    b_min, b_max = p[P_DRAG + 3], p[P_DRAG + 4]
-    v_min, v_max = p[P_DRAG + 5], p[P_DRAG + 6]
+def drag_coefficient_speed_part_law(exp: Callable[[Any], Any]) -> Callable[[Any, Any], Any]:
+    """Eq. 30 without its spin term ``b_r Sp``, for any array library whose exponential is ``exp``.
+
+    The returned ``f(speed_mps, p)`` reads the packed parameters as ``p[P_DRAG + j]``: one
+    packed row of scalars here, rows of ``(N_PACKED, n)`` tensors in the torch engine.
+    """
+
+    def drag_coefficient_speed_part(speed_mps: Any, p: Any) -> Any:
+        a_c, v_c, v_s = p[P_DRAG], p[P_DRAG + 1], p[P_DRAG + 2]
+        b_min, b_max = p[P_DRAG + 3], p[P_DRAG + 4]
+        v_min, v_max = p[P_DRAG + 5], p[P_DRAG + 6]
+        return (
+            (a_c - b_min) / (1.0 + exp((speed_mps - v_c) / v_s))
+            + b_min
+            + (speed_mps - v_min) / (1.0 + exp(-(speed_mps - v_min) / v_s)) * (b_max - b_min) / (v_max - v_min)
+        )
+
+    return drag_coefficient_speed_part
+
+
+def area_factor(p: Any) -> Any:
+    """k = rho pi r^2 / 2 [kg/m] of packed parameters ``p``."""
+    return 0.5 * p[P_RHO] * math.pi * p[P_RADIUS] * p[P_RADIUS]
+
+
+def drag_gain(k: Any, speed_mps: Any, spin_radps: Any, cd_speed_part: Any, p: Any) -> Any:
+    """g with F_D = g v [kg/s]: -k (C_d0(v) |v| + b_r r |w|)."""
+    return -k * (cd_speed_part * speed_mps + p[P_DRAG + 7] * p[P_RADIUS] * spin_radps)
+
+
+def lift_gain(k: Any, speed_mps: Any, spin_radps: Any, cross_norm: Any, p: Any) -> Any:
+    """g with F_L = g (w x v) [kg/m]; only for ``|v| > 0`` and ``|w x v| > 0``."""
+    # (r|w|)^beta |v|^(2-beta) written as |v|^2 Sp^beta: one power instead of two.
     return (
-        (a_c - b_min) / (1.0 + math.exp((speed_mps - v_c) / v_s))
-        + b_min
-        + (speed_mps - v_min) / (1.0 + math.exp(-(speed_mps - v_min) / v_s)) * (b_max - b_min) / (v_max - v_min)
+        k
+        * (1.0 - _THETA * speed_mps * speed_mps)
+        * speed_mps
+        * speed_mps
+        * (p[P_RADIUS] * spin_radps / speed_mps) ** _BETA
+        / cross_norm
     )
+
+
+_jit = nb.njit(cache=True, inline="always")
+drag_coefficient_speed_part = _jit(drag_coefficient_speed_part_law(math.exp))
+_area_factor, _drag_gain, _lift_gain = _jit(area_factor), _jit(drag_gain), _jit(lift_gain)
 
 
 @nb.njit(cache=True, inline="always")
@@ -44,19 +84,17 @@ def aero_force_scalar(
     vx: float, vy: float, vz: float, wx: float, wy: float, wz: float, p: np.ndarray
 ) -> tuple[float, float, float]:
     """Drag plus Magnus force [N] on a ball with velocity v [m/s] and spin w [rad/s] (world frame)."""
-    rho, r = p[P_RHO], p[P_RADIUS]
     speed = math.sqrt(vx * vx + vy * vy + vz * vz)
     spin = math.sqrt(wx * wx + wy * wy + wz * wz)
-    k = 0.5 * rho * math.pi * r * r
-    drag = -k * (drag_coefficient_speed_part(speed, p) * speed + p[P_DRAG + 7] * r * spin)
+    k = _area_factor(p)
+    drag = _drag_gain(k, speed, spin, drag_coefficient_speed_part(speed, p), p)
     fx, fy, fz = drag * vx, drag * vy, drag * vz
     cx = wy * vz - wz * vy
     cy = wz * vx - wx * vz
     cz = wx * vy - wy * vx
     cross = math.sqrt(cx * cx + cy * cy + cz * cz)
     if cross > 0.0 and speed > 0.0:
-        # (r|w|)^beta |v|^(2-beta) written as |v|^2 Sp^beta: one power instead of two.
-        lift = k * (1.0 - _THETA * speed * speed) * speed * speed * (r * spin / speed) ** _BETA / cross
+        lift = _lift_gain(k, speed, spin, cross, p)
         fx += lift * cx
         fy += lift * cy
         fz += lift * cz

@@ -25,7 +25,8 @@ class Event(IntEnum):
 
 NO_EVENT = -1
 NO_CROSSING = 2.0  # a step fraction past any real one
-_BISECTIONS = 60
+BISECTIONS = 60
+"""Bisection halvings that locate a root: to machine precision in float64."""
 
 
 @nb.njit(cache=True, inline="always")
@@ -62,7 +63,7 @@ def end_state(s: float, h: float, x0: np.ndarray, x1: np.ndarray, eta: float, ou
 def _rate_root(h: float, a0: float, da0: float, a1: float, da1: float) -> float:
     """Fraction of the step where the interpolant's rate vanishes (rates of opposite sign at the ends)."""
     lo, hi = 0.0, 1.0
-    for _ in range(_BISECTIONS):
+    for _ in range(BISECTIONS):
         mid = 0.5 * (lo + hi)
         if (hermite_rate(mid, h, a0, da0, a1, da1) > 0.0) == (da0 > 0.0):
             lo = mid
@@ -100,7 +101,7 @@ def first_crossing(h: float, a0: float, da0: float, a1: float, da1: float, level
     if direction != 0 and (f1 > 0.0) != (direction > 0):
         return NO_CROSSING
     lo, hi, f_lo = 0.0, s_hi, f0
-    for _ in range(_BISECTIONS):
+    for _ in range(BISECTIONS):
         mid = 0.5 * (lo + hi)
         f_mid = hermite(mid, h, a0, da0, a1, da1) - level
         if from_level:
