@@ -16,9 +16,12 @@ from tests.conftest import action_space_kicks, kick
 from tests.test_accuracy import special_kicks
 
 AGREEMENT_M = 1e-4
-"""The torch engine (float64) and the fast engine: end points within 0.1 mm (measured: 1e-13 m)."""
-FLOAT32_BOUND_M = 5e-4
-"""float32 end points against the fast engine (float64); measured up to 0.09 mm over 5,000 kicks."""
+"""The torch engine (float64) and the fast engine: end points within 0.1 mm (measured: 1.5e-14 m)."""
+FLOAT32_LANDING_M = 2e-4
+FLOAT32_END_M = 1e-3
+"""float32 against the fast engine (float64): landings within 0.2 mm, every end within 1 mm
+(measured over 100,000 kicks: 0.073 mm and 0.35 mm; a ball grazing the ceiling turns a tiny
+height error into a large shift of the crossing point)."""
 N_MIX = 5000
 
 
@@ -93,7 +96,8 @@ def test_reference_mix_matches_the_fast_engine(mix_flights, fast_engine, torch64
 def test_float32_within_its_bound(mix_flights, fast_engine, torch32):
     fast, flights = mix_flights[fast_engine], mix_flights[torch32]
     error = np.linalg.norm(flights.end_pos_m - fast.end_pos_m, axis=1)
-    assert error.max() < FLOAT32_BOUND_M, f"kick {error.argmax()}: {error.max():.3g} m"
+    assert error.max() < FLOAT32_END_M, f"kick {error.argmax()}: {error.max():.3g} m"
+    assert error[fast.event == Event.GROUND].max() < FLOAT32_LANDING_M
     assert error.max() > 1e-7  # it really computed in float32
     np.testing.assert_array_equal(flights.event, fast.event)
     np.testing.assert_allclose(flights.t_f_s, fast.t_f_s, atol=1e-4)
@@ -222,6 +226,16 @@ def test_device_and_dtype_arguments():
     if not torch.cuda.is_available():
         with pytest.raises(ValueError, match=r"torch\.cuda\.is_available"):
             make_engine("torch", device="cuda")
+
+
+@pytest.mark.slow
+def test_compiled_sub_step_matches_eager(mix, torch64):
+    """``compile=True`` (torch.compile of the sub-step: a minute or two of compiling on a CPU)."""
+    kicks = tuple(a[:1000] for a in mix)
+    compiled = make_engine("torch", compile=True)
+    assert compiled.compiled and not torch64.compiled
+    torch.set_num_threads(1)
+    assert_same_flights(compiled.fly(*kicks), torch64.fly(*kicks), end_m=1e-9)
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")

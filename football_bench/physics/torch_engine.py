@@ -95,6 +95,12 @@ def swings(omega0: Tensor, vel_a: Tensor, vel_b: Tensor) -> Tensor:
     return torch.where((n1 == 0) | (n2 == 0), n1 != n2, _dot(c1, c2) < _COS_SWING * torch.sqrt(n1 * n2))
 
 
+def trial_step(x: Tensor, p: Tensor, omega0: Tensor, h_s: Tensor) -> tuple[Tensor, Tensor]:
+    """A sub-step tried from ``x``: the RK4 state after it and whether its lift direction swings."""
+    x1 = rk4_step(x, p, h_s)
+    return x1, swings(omega0, x[3:6], x1[3:6])
+
+
 def _beyond(f: Tensor, rising: Tensor) -> Tensor:
     """Whether ``f`` is strictly on the side of the level that ``rising`` names."""
     return torch.where(rising, f > 0, f < 0)
@@ -234,7 +240,9 @@ class TorchEngine(Engine):
     """The fast engine's model and event logic on batched torch tensors; for GPUs (and CPUs).
 
     ``device`` is any torch device (``"cpu"``, ``"cuda"``, ``"cuda:1"``); ``dtype`` is
-    ``torch.float64`` (default) or ``torch.float32`` (or their names).
+    ``torch.float64`` (default) or ``torch.float32`` (or their names). ``compile=True`` fuses
+    the RK4 sub-step (most of the work) with ``torch.compile``: far fewer kernel launches on a
+    GPU, at a compile time of a minute or so per process.
     """
 
     name = "torch"
@@ -246,6 +254,7 @@ class TorchEngine(Engine):
         *,
         device: str | torch.device = "cpu",
         dtype: torch.dtype | str = torch.float64,
+        compile: bool = False,
     ) -> None:
         super().__init__(timestep_s, ceiling_m)
         self.device = torch.device(device)
@@ -255,15 +264,14 @@ class TorchEngine(Engine):
         if resolved not in DTYPES.values():
             raise ValueError(f"dtype={dtype!r}: the torch engine computes in float64 or float32.")
         self.dtype: torch.dtype = resolved
+        self.compiled = compile
+        self._trial_step = torch.compile(trial_step, dynamic=True) if compile else trial_step
 
     def fly_kicks(self, kicks: Kicks, record: bool = False) -> FlightResult:
-        def tensor(a: np.ndarray) -> Tensor:
-            return torch.as_tensor(a, dtype=self.dtype, device=self.device)
-
         flights, tracks = self._fly(
-            torch.cat([tensor(kicks.pos0_m), tensor(kicks.vel0_mps), tensor(kicks.omega0_radps)], dim=1).T,
-            tensor(kicks.params.packed()).T,
-            tensor(kicks.planes_y_m),
+            self._columns(kicks.pos0_m, kicks.vel0_mps, kicks.omega0_radps),
+            self._columns(kicks.params.packed()),
+            self._tensor(kicks.planes_y_m),
             [bool(s) for s in kicks.plane_stops],
             record,
         )
@@ -292,8 +300,7 @@ class TorchEngine(Engine):
         if bool(((packed[:, P_RHO] < 0) | (packed[:, P_MASS] <= 0) | (packed[:, P_RADIUS] <= 0)).any()):
             raise ValueError("params need air density >= 0 and mass and radius > 0 in every row.")
         stops = [bool(s) for s in plane_stops]
-        planes = torch.zeros((n, len(stops))) if planes_y_m is None else planes_y_m
-        planes = torch.as_tensor(planes, dtype=self.dtype, device=self.device)
+        planes = self._tensor(torch.zeros((n, len(stops))) if planes_y_m is None else planes_y_m)
         if planes.ndim == 1:
             planes = planes.expand(n, planes.shape[0])
         if planes.shape != (n, len(stops)):
@@ -303,11 +310,21 @@ class TorchEngine(Engine):
             )
         if not bool(torch.isfinite(planes).all()):
             raise ValueError("planes_y_m contains NaN or inf; every plane needs a finite y.")
-        return self._fly(torch.cat([pos, vel, omega], dim=1).T, packed.T, planes, stops, record=False)[0]
+        return self._fly(self._columns(pos, vel, omega), self._columns(packed), planes, stops, record=False)[0]
+
+    def _tensor(self, value: Tensor | np.ndarray) -> Tensor:
+        """``value`` in the engine's dtype on its device (numpy arrays copied, read-only ones too)."""
+        if isinstance(value, Tensor):
+            return value.to(device=self.device, dtype=self.dtype)
+        return torch.tensor(np.asarray(value), dtype=self.dtype, device=self.device)
+
+    def _columns(self, *rows: Tensor | np.ndarray) -> Tensor:
+        """Row-per-flight arrays side by side, as one contiguous tensor of columns (one per flight)."""
+        return torch.cat([self._tensor(r) for r in rows], dim=1).T.contiguous()
 
     def _vectors(self, name: str, value: Tensor, n: int | None, width: int) -> Tensor:
         """``value`` on the engine's device and dtype, shape ``(n, width)`` and finite, or a ``ValueError``."""
-        t = torch.as_tensor(value, dtype=self.dtype, device=self.device)
+        t = self._tensor(value)
         if t.ndim != 2 or t.shape[1] != width or (n is not None and t.shape[0] != n):
             raise ValueError(f"{name} has shape {tuple(t.shape)}; expected ({'n' if n is None else n}, {width}).")
         bad = ~torch.isfinite(t)
@@ -347,8 +364,8 @@ class TorchEngine(Engine):
             tk = torch.minimum(ticks, TICKS_PER_STEP - done)
             h_s = h * tk.to(dt) / TICKS_PER_STEP
             t0 = step.to(dt) * h + h * done.to(dt) / TICKS_PER_STEP
-            x1 = rk4_step(x, p, h_s)
-            reject = alive & (tk > 1) & swings(omega0, x[3:6], x1[3:6])
+            x1, swing = self._trial_step(x, p, omega0, h_s)
+            reject = alive & (tk > 1) & swing
             accept = alive & ~reject
             hits = (bracket(h_s, *levels.rows(x, x1), level, levels.direction) <= 1) & accept
             ends = (hits & levels.ending[:, None]).any(dim=0)
