@@ -4,6 +4,9 @@ device and dtype honoured, and bad input refused. Everything here runs on the CP
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import torch
@@ -273,9 +276,15 @@ def test_bad_tensors_raise_a_clear_error(torch64, change, message):
         torch64.fly_tensors(**args)
 
 
-def test_importing_the_physics_does_not_import_torch():
-    import subprocess
-    import sys
-
-    code = "import sys, football_bench.physics; print('torch' in sys.modules)"
-    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout == "False\n"
+def test_torch_is_imported_only_for_the_torch_engine():
+    """Importing the physics (and flying the fast engine) leaves torch out; without torch, asking
+    for the torch engine says what to install."""
+    code = (
+        "import sys, numpy as np; from football_bench.physics import FlightParams, make_engine;"
+        "make_engine('fast').fly(np.zeros((1, 3)), np.ones((1, 3)), np.zeros((1, 3)), FlightParams.nominal(1));"
+        "print('torch' in sys.modules); sys.modules['torch'] = None\n"
+        "try: make_engine('torch')\nexcept ImportError as exc: print(exc)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.splitlines()[0] == "False"
+    assert "the torch engine needs torch" in out and "install football-bench[rl]" in out
