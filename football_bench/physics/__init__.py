@@ -52,12 +52,16 @@ ENGINES: dict[str, Callable[[], type[Engine]]] = {
 """Engine classes by name, each behind a loader so that only the one asked for is imported."""
 
 
-def make_engine(name: str = "fast", **kwargs: object) -> Engine:
+def make_engine(name: str = "fast", scene_xml: Path | None = None, **kwargs: object) -> Engine:
     """An engine by name: ``"fast"`` (compiled, for training), ``"mujoco"`` (the scene simulator)
-    or ``"torch"`` (batched tensors on any device: ``device=``, ``dtype=``)."""
+    or ``"torch"`` (batched tensors on any device: ``device=``, ``dtype=``). ``scene_xml`` goes to
+    an engine that flies in a scene (``Engine.in_scene``); the others need none and ignore it."""
     if name not in ENGINES:
         raise ValueError(f"unknown engine {name!r}; choose one of {sorted(ENGINES)}.")
-    return ENGINES[name]()(**kwargs)  # type: ignore[arg-type]
+    cls = ENGINES[name]()
+    if scene_xml is not None and cls.in_scene:
+        kwargs["scene_xml"] = scene_xml
+    return cls(**kwargs)  # type: ignore[arg-type]
 
 
 __all__ = [

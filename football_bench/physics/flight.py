@@ -5,6 +5,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -122,6 +123,8 @@ class Engine(ABC):
     """Flies batches of kicks under the paper's model; subclasses differ in how they integrate."""
 
     name: str
+    in_scene: ClassVar[bool] = False
+    """Whether the engine flies in an MJCF scene (and so takes ``scene_xml=``)."""
 
     def __init__(self, timestep_s: float = DEFAULT_TIMESTEP_S, ceiling_m: float = C.CEILING_Z_M) -> None:
         if not (np.isfinite(timestep_s) and 0 < timestep_s <= 0.1):

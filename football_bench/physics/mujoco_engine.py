@@ -182,6 +182,7 @@ class MujocoEngine(Engine):
     """Flies kicks in a MuJoCo model of ``scene_xml``, ``batch_size`` balls at a time."""
 
     name = "mujoco"
+    in_scene = True
 
     def __init__(
         self,

@@ -155,7 +155,7 @@ class StateBreakdown:
 
 @functools.cache
 def _engine(name: str, scene_xml: Path) -> Engine:
-    return make_engine(name) if name == "fast" else make_engine(name, scene_xml=scene_xml)
+    return make_engine(name, scene_xml=scene_xml)
 
 
 class Task(ABC):
