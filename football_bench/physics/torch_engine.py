@@ -54,6 +54,28 @@ def pack_params(air_density_kgpm3: Tensor, mass_kg: Tensor, radius_m: Tensor, ba
     return out
 
 
+@dataclass(frozen=True)
+class TensorParams:
+    """:class:`FlightParams` as tensors on one device: one entry per flight."""
+
+    air_density_kgpm3: Tensor
+    mass_kg: Tensor
+    radius_m: Tensor
+    ball_type: Tensor
+
+    def packed(self) -> Tensor:
+        """The ``(n, N_PACKED)`` rows the torch engine reads (:func:`pack_params`)."""
+        return pack_params(self.air_density_kgpm3, self.mass_kg, self.radius_m, self.ball_type)
+
+    def as_dict(self) -> dict[str, Tensor]:
+        return {
+            "air_density_kgpm3": self.air_density_kgpm3,
+            "mass_kg": self.mass_kg,
+            "radius_m": self.radius_m,
+            "ball_type": self.ball_type,
+        }
+
+
 def _norm(a: Tensor) -> Tensor:
     return torch.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
@@ -192,6 +214,11 @@ class TensorFlights:
     cross_t_s: Tensor
     cross_pos_m: Tensor
 
+    @property
+    def end_pos_m(self) -> Tensor:
+        """Ball centre at the end [m], ``(n, 3)``."""
+        return self.end_state[:, 0:3]
+
     def numpy(self) -> FlightResult:
         """The flights as a :class:`FlightResult` (float64 numpy arrays, on the host)."""
 
@@ -281,6 +308,24 @@ class TorchEngine(Engine):
         samples, lengths = tracks
         host = samples.cpu().numpy().astype(np.float64)
         return result.with_trajectories([host[i, :length].copy() for i, length in enumerate(lengths.tolist())])
+
+    def sample_params(self, generator: torch.Generator, n: int) -> TensorParams:
+        """``n`` flights' parameters drawn on the engine's device from ``generator`` (on that device), uniformly
+        from Table 3 and Table 2 as :meth:`FlightParams.sample` draws them, but from torch's stream: the
+        same seed on the same device gives the same draws, not numpy's."""
+        if generator.device.type != self.device.type:
+            raise ValueError(f"the generator is on {generator.device}, the engine on {self.device}; use one device.")
+
+        def uniform(bounds: tuple[float, float]) -> Tensor:
+            u = torch.rand(n, generator=generator, dtype=self.dtype, device=self.device)
+            return bounds[0] + (bounds[1] - bounds[0]) * u
+
+        return TensorParams(
+            uniform(C.AIR_DENSITY_RANGE_KGPM3),
+            uniform(C.MASS_RANGE_KG),
+            uniform(C.RADIUS_RANGE_M),
+            torch.randint(0, len(C.BALL_NAMES), (n,), generator=generator, device=self.device),
+        )
 
     def fly_tensors(
         self,

@@ -7,9 +7,12 @@ velocity and spin, and back.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from football_bench.physics import constants as C
+from football_bench.tasks.xp import array_namespace, is_tensor
 
 ACTION_DIM = 6
 
@@ -29,9 +32,10 @@ def _check(name: str, x: np.ndarray, width: int) -> np.ndarray:
     return arr
 
 
-def _cap(vectors: np.ndarray, limit: float) -> np.ndarray:
-    norm = np.linalg.norm(vectors, axis=1, keepdims=True)
-    return vectors * np.minimum(1.0, limit / np.maximum(norm, 1e-300))
+def _cap(vectors: Any, limit: float) -> Any:
+    xp = array_namespace(vectors)
+    norm = xp.linalg.norm(vectors, axis=1, keepdims=True)
+    return vectors * xp.minimum(1.0, limit / xp.maximum(norm, 1e-300))
 
 
 def cap_speed(vel_mps: np.ndarray) -> np.ndarray:
@@ -39,20 +43,24 @@ def cap_speed(vel_mps: np.ndarray) -> np.ndarray:
     return _cap(vel_mps, C.MAX_SPEED_MPS)
 
 
-def action_to_kick(action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Normalized actions ``(n, 6)`` (or one ``(6,)``) to take-off velocity [m/s] and spin [rad/s], each ``(n, 3)``."""
-    a = np.clip(_check("action", action, ACTION_DIM), -1.0, 1.0)
-    vel = C.MAX_SPEED_MPS * np.column_stack([a[:, 0], a[:, 1], 0.5 * (a[:, 2] + 1.0)])
+def action_to_kick(action: Any) -> tuple[Any, Any]:
+    """Normalized actions ``(n, 6)`` (or one ``(6,)``) to take-off velocity [m/s] and spin [rad/s], each ``(n, 3)``;
+    a float64 tensor ``(n, 6)`` gives tensors on its device (unchecked: the training loop's own actions)."""
+    xp = array_namespace(action)
+    a = xp.clip(action if xp is not np else _check("action", action, ACTION_DIM), -1.0, 1.0)
+    vel = C.MAX_SPEED_MPS * xp.column_stack([a[:, 0], a[:, 1], 0.5 * (a[:, 2] + 1.0)])
     spin = C.MAX_SPIN_RADPS * a[:, 3:6]
     return _cap(vel, C.MAX_SPEED_MPS), _cap(spin, C.MAX_SPIN_RADPS)
 
 
-def kick_to_action(vel_mps: np.ndarray, spin_radps: np.ndarray) -> np.ndarray:
+def kick_to_action(vel_mps: Any, spin_radps: Any) -> Any:
     """The action that gives this kick: the inverse of :func:`action_to_kick` on its range.
 
     Raises ``ValueError`` for a kick no action gives: speed above 34 m/s, spin above
-    62.8 rad/s, or a downward take-off (v_z < 0).
+    62.8 rad/s, or a downward take-off (v_z < 0). Tensors (``action_to_kick``'s) are not checked.
     """
+    if is_tensor(vel_mps):
+        return _action(vel_mps, spin_radps)
     v = _check("vel_mps", vel_mps, 3)
     w = _check("spin_radps", spin_radps, 3)
     if v.shape[0] != w.shape[0]:
@@ -65,8 +73,13 @@ def kick_to_action(vel_mps: np.ndarray, spin_radps: np.ndarray) -> np.ndarray:
             raise ValueError(f"{name}[{i}] has magnitude {norms[i]:.4g}; the action space reaches {limit}.")
     if np.any(v[:, 2] < -tol):
         raise ValueError(f"vel_mps[{int(np.argmin(v[:, 2]))}, 2] < 0: a ball on the ground cannot be kicked downwards.")
-    a = np.column_stack([v[:, 0] / C.MAX_SPEED_MPS, v[:, 1] / C.MAX_SPEED_MPS, 2.0 * v[:, 2] / C.MAX_SPEED_MPS - 1.0])
-    return np.clip(np.column_stack([a, w / C.MAX_SPIN_RADPS]), -1.0, 1.0)
+    return _action(v, w)
+
+
+def _action(v: Any, w: Any) -> Any:
+    xp = array_namespace(v)
+    a = xp.column_stack([v[:, 0] / C.MAX_SPEED_MPS, v[:, 1] / C.MAX_SPEED_MPS, 2.0 * v[:, 2] / C.MAX_SPEED_MPS - 1.0])
+    return xp.clip(xp.column_stack([a, w / C.MAX_SPIN_RADPS]), -1.0, 1.0)
 
 
 MIRROR_SIGNS = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])

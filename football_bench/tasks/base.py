@@ -17,11 +17,18 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from football_bench.physics import Engine, FlightParams, FlightResult, make_engine
 from football_bench.tasks.action import action_to_kick, kick_to_action, mirror_actions
+from football_bench.tasks.xp import Array, Flights, Params, array_namespace
+
+if TYPE_CHECKING:
+    import torch
+
+    from football_bench.physics.torch_engine import TorchEngine
 
 TIME_COST_REF_SPM: float = 0.055
 """t_0 of eqs. 40 and 48: the expected unit time cost [s/m]."""
@@ -37,9 +44,10 @@ class TaskEvent(IntEnum):
     TIMEOUT = 4  #: the flight-time guard (never expected)
 
 
-def time_reward(t_s: np.ndarray) -> np.ndarray:
-    """Eqs. 40 / 48: ``1 - max(t_s - t_0, 0)^0.15`` for unit time cost ``t_s`` [s/m]."""
-    return 1.0 - np.maximum(np.asarray(t_s) - TIME_COST_REF_SPM, 0.0) ** 0.15
+def time_reward(t_s: Array) -> Array:
+    """Eqs. 40 / 48: ``1 - max(t_s - t_0, 0)^0.15`` for unit time cost ``t_s`` [s/m] (an array or a tensor)."""
+    xp = array_namespace(t_s)
+    return 1.0 - xp.maximum(xp.asarray(t_s) - TIME_COST_REF_SPM, 0.0) ** 0.15
 
 
 @dataclass(frozen=True)
@@ -186,17 +194,41 @@ class Task(ABC):
     def obs_dim(self) -> int:
         return len(self.obs_names)
 
-    @abstractmethod
+    uniforms: int = 0
+    """How many uniforms one state maps (``states_from_uniforms``); 0: the task draws its states itself."""
+
+    def states_from_uniforms(self, u: Array) -> Array:
+        """The states ``(n, obs_dim)`` [SI units] that the rows of uniforms ``u`` ``(n, uniforms)`` map to,
+        on numpy arrays and torch tensors alike (``tasks.xp``)."""
+        raise ValueError(
+            f"{self.id} draws its states on the host only; give it `uniforms` and `states_from_uniforms` "
+            "to draw them on a torch device."
+        )
+
     def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` states ``(n, obs_dim)`` [SI units] from the task's distribution."""
+        return self.states_from_uniforms(rng.random((n, self.uniforms)))
+
+    def sample_states_on(self, generator: torch.Generator, n: int) -> torch.Tensor:
+        """``n`` states as a float64 tensor on ``generator``'s device, from its stream: the same seed on the
+        same device gives the same states; the stream is torch's, not numpy's (other states than
+        ``sample_states`` draws for the same seed)."""
+        import torch
+
+        self.states_from_uniforms(np.zeros((0, self.uniforms)))  # a task without a map says so here
+        u = torch.rand((n, self.uniforms), generator=generator, dtype=torch.float64, device=generator.device)
+        return self.states_from_uniforms(u)
 
     @abstractmethod
-    def planes(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The planes y = c the engine must watch: ``(planes_y (n, P), stops (P,))``."""
+    def planes(self, states: Array) -> tuple[Array, np.ndarray]:
+        """The planes y = c the engine must watch: ``(planes_y (n, P), stops (P,))``; ``planes_y`` on the
+        states' device where they are a tensor."""
 
     @abstractmethod
-    def outcome(self, states: np.ndarray, result: FlightResult, params: FlightParams) -> Outcome:
-        """Events, reward terms and success of flights ``result`` from ``states`` (one row each)."""
+    def outcome(self, states: Array, result: Flights, params: Params) -> Outcome:
+        """Events, reward terms and success of flights ``result`` from ``states`` (one row each): numpy
+        arrays, or tensors for the torch engine's ``fly_tensors`` (the outcome is then tensors on their
+        device, equal to the numpy one to float64 rounding)."""
 
     @abstractmethod
     def reliability_states(self) -> np.ndarray:
@@ -289,3 +321,29 @@ class Task(ABC):
             record=record,
         )
         return self.outcome(s_rep, result, params).reshape(n, repeats), result
+
+    def fly_tensors(
+        self,
+        states: torch.Tensor,
+        actions: torch.Tensor,
+        generator: torch.Generator,
+        engine: TorchEngine,
+        repeats: int = 1,
+    ) -> Outcome:
+        """:meth:`fly` on tensors of ``engine``'s device, all on it: states ``(n, obs_dim)`` and actions
+        ``(n, 6)`` (float64), parameters drawn from ``generator`` (torch's stream). Returns the outcome
+        as tensors of shape ``(n, repeats)``."""
+        if repeats < 1:
+            raise ValueError(f"repeats={repeats} must be >= 1.")
+        if states.ndim != 2 or states.shape[1] != self.obs_dim or actions.shape != (states.shape[0], 6):
+            raise ValueError(
+                f"{self.id} takes states (n, {self.obs_dim}) and actions (n, 6); got {tuple(states.shape)} "
+                f"and {tuple(actions.shape)}."
+            )
+        n = states.shape[0]
+        s_rep = states.repeat_interleave(repeats, dim=0)
+        vel, spin = (k.repeat_interleave(repeats, dim=0) for k in action_to_kick(actions))
+        params = engine.sample_params(generator, n * repeats)
+        planes_y, stops = self.planes(s_rep)
+        flights = engine.fly_tensors(s_rep[:, 0:3], vel, spin, params.packed(), planes_y, [bool(s) for s in stops])
+        return self.outcome(s_rep, flights, params).reshape(n, repeats)

@@ -17,7 +17,7 @@ from typing import ClassVar
 import numpy as np
 
 from football_bench import constants as K
-from football_bench.physics import Event, FlightParams, FlightResult
+from football_bench.physics import Event
 from football_bench.physics import constants as C
 from football_bench.tasks.action import cap_speed, kick_to_action
 from football_bench.tasks.base import (
@@ -40,6 +40,7 @@ from football_bench.tasks.goal import (
     goal_plane_view,
     in_frame,
 )
+from football_bench.tasks.xp import Array, Flights, Params, array_namespace
 
 WALL_BODY = "wall/wall"
 """The scene's mocap body that ``scene_poses`` moves."""
@@ -62,28 +63,28 @@ CURL_AIM_OFF = np.radians(21.0)
 """Azimuth of the curled kick off the line to the goal centre, towards the side the ball must pass."""
 
 
-def wall_breach(dr: np.ndarray, x_f: np.ndarray, z_f: np.ndarray, x_w: np.ndarray, z_w: np.ndarray) -> np.ndarray:
+def wall_breach(dr: Array, x_f: Array, z_f: Array, x_w: Array, z_w: Array) -> Array:
     """Eq. 44: whether crossing the wall plane at (x_f, z_f) breaks direction requirement ``dr``."""
-    return np.select(
+    return array_namespace(dr).select(
         [dr == 1, dr == 2, dr == 3],
         [
             x_f >= x_w - WALL_HALF_WIDTH_M,
-            (np.abs(x_f - x_w) > WALL_HALF_WIDTH_M) | (z_f <= 2.0 * z_w),
+            (abs(x_f - x_w) > WALL_HALF_WIDTH_M) | (z_f <= 2.0 * z_w),
             x_f <= x_w + WALL_HALF_WIDTH_M,
         ],
         True,
     )
 
 
-def wall_reward(dr: np.ndarray, x_f: np.ndarray, z_f: np.ndarray, x_w: np.ndarray, z_w: np.ndarray) -> np.ndarray:
+def wall_reward(dr: Array, x_f: Array, z_f: Array, x_w: Array, z_w: Array) -> Array:
     """Eq. 46, R22, for breaching crossings. For ``dr = 2`` a crossing beside the wall
     (|x_f - x_w| > 3) takes the beside branch even when it is also below the top."""
-    beside = np.abs(x_f - x_w) > WALL_HALF_WIDTH_M
-    return np.select(
+    beside = abs(x_f - x_w) > WALL_HALF_WIDTH_M
+    return array_namespace(dr).select(
         [dr == 1, (dr == 2) & beside, dr == 2, dr == 3],
         [
             -0.17 * (x_f - x_w + WALL_HALF_WIDTH_M),
-            -0.17 * (np.abs(x_w - x_f) - WALL_HALF_WIDTH_M) - 0.5,
+            -0.17 * (abs(x_w - x_f) - WALL_HALF_WIDTH_M) - 0.5,
             -0.21 * (2.0 * z_w - z_f),
             -0.17 * (x_w + WALL_HALF_WIDTH_M - x_f),
         ],
@@ -149,12 +150,13 @@ def curl_law(obs: np.ndarray) -> np.ndarray:
     return np.where((obs[:, 3] == 2)[:, None], lob, curl)
 
 
-def goal_accuracy_reward(end: np.ndarray) -> np.ndarray:
+def goal_accuracy_reward(end: Array) -> Array:
     """Eq. 47, r23a, at the goal-plane crossing: wide first, then over the bar, else in the frame."""
-    dx = np.abs(end[:, 0] - GOAL_CENTRE_M[0])
+    xp = array_namespace(end)
+    dx = abs(end[:, 0] - GOAL_CENTRE_M[0])
     dz = end[:, 2] - GOAL_CENTRE_M[2]
-    d = np.linalg.norm(end - GOAL_CENTRE_M, axis=1)
-    return np.select(
+    d = xp.linalg.norm(end - xp.asarray(GOAL_CENTRE_M), axis=1)
+    return xp.select(
         [dx > GOAL_HALF_WIDTH_M, dz > GOAL_HEIGHT_M / 2.0],
         [-0.068 * dx + 0.75, -0.14 * dz + 1.1708],
         -0.26 * d + 3.0,
@@ -208,19 +210,22 @@ class ChipTask(Task):
     v0: the paper's scenario as specified in SPEC.md version 0.
     """
 
-    def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    uniforms = 4
+
+    def states_from_uniforms(self, u: Array) -> Array:
         """x0 ~ U[-20, 20], y0 ~ U[-25, -15], z0 = 0; the wall's centre on the segment from the
         ball to (0, 0) at a distance ~ U[9.15, 11] m from the ball, z_w = 1.2; dr uniform in
         {1, 2, 3}. Each state maps one row of four uniforms (x0, y0, wall distance, dr), so
         the first m states of any draw of n >= m are the same."""
-        u = rng.random((n, 4))
+        xp = array_namespace(u)
         x0 = X_RANGE_M[0] + (X_RANGE_M[1] - X_RANGE_M[0]) * u[:, 0]
         y0 = Y_RANGE_M[0] + (Y_RANGE_M[1] - Y_RANGE_M[0]) * u[:, 1]
         dist = WALL_DISTANCE_RANGE_M[0] + (WALL_DISTANCE_RANGE_M[1] - WALL_DISTANCE_RANGE_M[0]) * u[:, 2]
-        dr = 1.0 + np.floor(3.0 * u[:, 3])
-        to_goal = -np.column_stack([x0, y0]) / np.hypot(x0, y0)[:, None]
-        wall = np.column_stack([x0, y0]) + dist[:, None] * to_goal
-        return np.column_stack([x0, y0, np.zeros(n), dr, wall, np.full(n, WALL_HALF_HEIGHT_M)])
+        dr = 1.0 + xp.floor(3.0 * u[:, 3])
+        to_goal = -xp.column_stack([x0, y0]) / xp.hypot(x0, y0)[:, None]
+        wall = xp.column_stack([x0, y0]) + dist[:, None] * to_goal
+        n = u.shape[0]
+        return xp.column_stack([x0, y0, xp.zeros(n), dr, wall, xp.full(n, WALL_HALF_HEIGHT_M)])
 
     def check_states(self, states: np.ndarray) -> np.ndarray:
         arr = super().check_states(states)
@@ -238,35 +243,38 @@ class ChipTask(Task):
         folded[mirrored, 3] = 1.0
         return folded, mirrored
 
-    def planes(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def planes(self, states: Array) -> tuple[Array, np.ndarray]:
         """The wall plane y = y_w is reported (a crossing that meets dr flies on), the goal plane y = 0 stops."""
-        planes = np.column_stack([states[:, 5], np.zeros(states.shape[0])])
+        xp = array_namespace(states)
+        planes = xp.column_stack([states[:, 5], xp.zeros(states.shape[0])])
         return planes, np.array([False, True])
 
-    def outcome(self, states: np.ndarray, result: FlightResult, params: FlightParams) -> Outcome:
+    def outcome(self, states: Array, result: Flights, params: Params) -> Outcome:
         """Events in the order they happen, first one wins: ground or ceiling (R21 = -2 delta),
         a wall-plane crossing in breach of dr (R22), the goal plane (R23 = r23a / 2 + r23b / 2)."""
+        xp = array_namespace(states)
         p0, dr, x_w, z_w = states[:, 0:3], states[:, 3], states[:, 4], states[:, 6]
         wall_t, wall_p = result.cross_t_s[:, WALL_PLANE], result.cross_pos_m[:, WALL_PLANE]
-        breach = ~np.isnan(wall_t) & wall_breach(dr, wall_p[:, 0], wall_p[:, 2], x_w, z_w)
-        end = np.where(breach[:, None], wall_p, result.end_pos_m)
-        t_f = np.where(breach, wall_t, result.t_f_s)
-        event = np.select(
+        breach = ~xp.isnan(wall_t) & wall_breach(dr, wall_p[:, 0], wall_p[:, 2], x_w, z_w)
+        end = xp.where(breach[:, None], wall_p, result.end_pos_m)
+        t_f = xp.where(breach, wall_t, result.t_f_s)
+        event = xp.select(
             [breach, result.event == Event.GROUND, result.event == Event.CEILING, result.event == Event.PLANE],
             [TaskEvent.WALL, TaskEvent.GROUND, TaskEvent.CEILING, TaskEvent.GOAL_PLANE],
             TaskEvent.TIMEOUT,
         )
-        d_d = np.linalg.norm(p0 - GOAL_CENTRE_M, axis=1)
-        delta = np.linalg.norm(end - GOAL_CENTRE_M, axis=1) / d_d
+        centre = xp.asarray(GOAL_CENTRE_M)
+        d_d = xp.linalg.norm(p0 - centre, axis=1)
+        delta = xp.linalg.norm(end - centre, axis=1) / d_d
         t_s = t_f / d_d
         on_ground = (event == TaskEvent.GROUND) | (event == TaskEvent.CEILING) | (event == TaskEvent.TIMEOUT)
         at_wall = event == TaskEvent.WALL
         at_goal = event == TaskEvent.GOAL_PLANE
         terms = {
-            "miss": np.where(on_ground, -2.0 * delta, 0.0),
-            "wall": np.where(at_wall, wall_reward(dr, end[:, 0], end[:, 2], x_w, z_w), 0.0),
-            "goal_accuracy": np.where(at_goal, 0.5 * goal_accuracy_reward(end), 0.0),
-            "goal_time": np.where(at_goal, 0.5 * time_reward(t_s), 0.0),
+            "miss": xp.where(on_ground, -2.0 * delta, 0.0),
+            "wall": xp.where(at_wall, wall_reward(dr, end[:, 0], end[:, 2], x_w, z_w), 0.0),
+            "goal_accuracy": xp.where(at_goal, 0.5 * goal_accuracy_reward(end), 0.0),
+            "goal_time": xp.where(at_goal, 0.5 * time_reward(t_s), 0.0),
         }
         return Outcome(
             reward=terms["miss"] + terms["wall"] + terms["goal_accuracy"] + terms["goal_time"],

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from football_bench.tasks.base import EndView, Outcome, Outline, TaskEvent
+from football_bench.tasks.xp import Array
 
 GOAL_CENTRE_M = np.array([0.0, 0.0, 1.22])
 GOAL_HALF_WIDTH_M = 3.66
@@ -17,9 +18,9 @@ GOAL_FRAME = Outline("rect", (-GOAL_HALF_WIDTH_M, 0.0), (2 * GOAL_HALF_WIDTH_M, 
 """The goal frame in the goal plane (x, z)."""
 
 
-def in_frame(end: np.ndarray) -> np.ndarray:
+def in_frame(end: Array) -> Array:
     """Whether the goal-plane crossings ``end`` ``(n, 3)`` [m] lie inside the frame."""
-    return (np.abs(end[:, 0]) < GOAL_HALF_WIDTH_M) & (end[:, 2] > 0.0) & (end[:, 2] < GOAL_HEIGHT_M)
+    return (abs(end[:, 0]) < GOAL_HALF_WIDTH_M) & (end[:, 2] > 0.0) & (end[:, 2] < GOAL_HEIGHT_M)
 
 
 def goal_plane_view(outcome: Outcome) -> EndView:

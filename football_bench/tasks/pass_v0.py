@@ -15,10 +15,11 @@ from typing import ClassVar
 import numpy as np
 
 from football_bench import constants as K
-from football_bench.physics import Event, FlightParams, FlightResult
+from football_bench.physics import Event
 from football_bench.physics import constants as C
 from football_bench.tasks.action import cap_speed
 from football_bench.tasks.base import EndView, KickLaw, Outcome, Outline, Pose, Task, TaskEvent, spinless, time_reward
+from football_bench.tasks.xp import Array, Flights, Params, array_namespace
 
 RUNNER_BODY = "runner/runner"
 """The scene's mocap body that ``scene_poses`` moves."""
@@ -32,9 +33,10 @@ RELIABILITY_BALL_M = (0.0, -20.0, 0.0)
 RELIABILITY_RUNS_MPS = ((6.0, 0.0), (-6.0, 0.0), (0.0, 6.0), (0.0, -6.0))
 
 
-def runner_destination(states: np.ndarray, t_f_s: np.ndarray) -> np.ndarray:
+def runner_destination(states: Array, t_f_s: Array) -> Array:
     """Where the runner is when the ball's flight ends, ``(n, 3)`` [m]."""
-    return np.column_stack([states[:, 3] * t_f_s, states[:, 4] * t_f_s, np.zeros_like(t_f_s)])
+    xp = array_namespace(states)
+    return xp.column_stack([states[:, 3] * t_f_s, states[:, 4] * t_f_s, xp.zeros_like(t_f_s)])
 
 
 def pass_kicks(obs: np.ndarray) -> np.ndarray:
@@ -99,22 +101,24 @@ class PassTask(Task):
     v0: the paper's scenario as specified in SPEC.md version 0.
     """
 
-    def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    uniforms = 4
+
+    def states_from_uniforms(self, u: Array) -> Array:
         """Take-off at distance d_m ~ U[5, 30] m in a uniform direction, z0 = 0; runner speed
         10 sqrt(U) m/s (uniform over the disc of radius 10 m/s) in a uniform direction.
         Each state maps one row of four uniforms (d_m, its direction, U, the runner's
         direction), so the first m states of any draw of n >= m are the same."""
-        u = rng.random((n, 4))
+        xp = array_namespace(u)
         d = DISTANCE_RANGE_M[0] + (DISTANCE_RANGE_M[1] - DISTANCE_RANGE_M[0]) * u[:, 0]
-        theta = 2.0 * np.pi * u[:, 1]
-        speed = MAX_RUNNER_SPEED_MPS * np.sqrt(u[:, 2])
-        phi = 2.0 * np.pi * u[:, 3]
-        return np.column_stack(
-            [d * np.cos(theta), d * np.sin(theta), np.zeros(n), speed * np.cos(phi), speed * np.sin(phi)]
+        theta = 2.0 * xp.pi * u[:, 1]
+        speed = MAX_RUNNER_SPEED_MPS * xp.sqrt(u[:, 2])
+        phi = 2.0 * xp.pi * u[:, 3]
+        return xp.column_stack(
+            [d * xp.cos(theta), d * xp.sin(theta), xp.zeros(u.shape[0]), speed * xp.cos(phi), speed * xp.sin(phi)]
         )
 
-    def planes(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return np.zeros((states.shape[0], 0)), np.zeros(0, dtype=bool)
+    def planes(self, states: Array) -> tuple[Array, np.ndarray]:
+        return array_namespace(states).zeros((states.shape[0], 0)), np.zeros(0, dtype=bool)
 
     def reliability_states(self) -> np.ndarray:
         """Ball at (0, -20, 0); the runner at 6 m/s along +x, -x, +y, -y."""
@@ -143,17 +147,18 @@ class PassTask(Task):
     def outlines(self, state: np.ndarray | None = None) -> tuple[Outline, ...]:
         return (Outline("circle", (0.0, 0.0), (SUCCESS_DELTA,)),)
 
-    def outcome(self, states: np.ndarray, result: FlightResult, params: FlightParams) -> Outcome:
+    def outcome(self, states: Array, result: Flights, params: Params) -> Outcome:
         """Eqs. 35-41: delta against the runner's end position, unit time cost t_f / d_m,
         R1 = 14/9 (1 - delta^0.4) + 4/9 (1 - max(t_s - 0.055, 0)^0.15), as written."""
+        xp = array_namespace(states)
         p0, end, t_f = states[:, 0:3], result.end_pos_m, result.t_f_s
         dest = runner_destination(states, t_f)
-        delta = np.linalg.norm(end - dest, axis=1) / np.linalg.norm(p0 - dest, axis=1)
-        d_m = np.linalg.norm(p0, axis=1)
+        delta = xp.linalg.norm(end - dest, axis=1) / xp.linalg.norm(p0 - dest, axis=1)
+        d_m = xp.linalg.norm(p0, axis=1)
         t_s = t_f / d_m
         accuracy = ACCURACY_WEIGHT * (1.0 - delta**0.4)
         timing = TIME_WEIGHT * time_reward(t_s)
-        event = np.select(
+        event = xp.select(
             [result.event == Event.GROUND, result.event == Event.CEILING],
             [TaskEvent.GROUND, TaskEvent.CEILING],
             TaskEvent.TIMEOUT,

@@ -18,11 +18,12 @@ import math
 import numpy as np
 
 from football_bench import constants as K
-from football_bench.physics import Event, FlightParams, FlightResult
+from football_bench.physics import Event
 from football_bench.physics import constants as C
 from football_bench.tasks.action import cap_speed
 from football_bench.tasks.base import EndView, KickLaw, Outcome, Outline, Pose, Task, TaskEvent, spinless
 from football_bench.tasks.goal import GOAL_CENTRE_M, GOAL_FRAME, GOAL_HALF_WIDTH_M, goal_plane_view, in_frame
+from football_bench.tasks.xp import Array, Flights, Params, array_namespace
 
 KEEPER_BODY = "keeper/keeper"
 """The scene's mocap body that ``scene_poses`` moves."""
@@ -41,15 +42,17 @@ HEURISTIC_TARGET_X_M = 3.0
 HEURISTIC_TARGET_Z_M = 1.2
 
 
-def keeper_reach(t_f_s: np.ndarray) -> np.ndarray:
+def keeper_reach(t_f_s: Array) -> Array:
     """How far from the hands' centre [m] the keeper reaches at time ``t_f_s`` after the kick."""
-    return KEEPER_REACH_M + KEEPER_SPEED_MPS * np.maximum(np.asarray(t_f_s) - KEEPER_REACTION_S, 0.0)
+    xp = array_namespace(t_f_s)
+    return KEEPER_REACH_M + KEEPER_SPEED_MPS * xp.maximum(xp.asarray(t_f_s) - KEEPER_REACTION_S, 0.0)
 
 
-def keeper_margin(x_f: np.ndarray, z_f: np.ndarray, t_f_s: np.ndarray, x_k: np.ndarray) -> np.ndarray:
+def keeper_margin(x_f: Array, z_f: Array, t_f_s: Array, x_k: Array) -> Array:
     """Signed margin [m] of a goal-plane crossing at (x_f, z_f) at ``t_f_s`` past a keeper at x_k:
     the distance from his hands' centre less his reach then. ``<= 0``: saved."""
-    d_k = np.hypot(np.asarray(x_f) - x_k, np.asarray(z_f) - KEEPER_HANDS_Z_M)
+    xp = array_namespace(x_f, z_f, t_f_s, x_k)
+    d_k = xp.hypot(xp.asarray(x_f) - x_k, xp.asarray(z_f) - KEEPER_HANDS_Z_M)
     return d_k - keeper_reach(t_f_s)
 
 
@@ -92,10 +95,11 @@ def shot_kicks(obs: np.ndarray) -> np.ndarray:
     return through_goal_line(obs[:, 0:2], x_t, HEURISTIC_TARGET_Z_M, HEURISTIC_SPEED_MPS)
 
 
-def off_target_reward(end: np.ndarray) -> np.ndarray:
+def off_target_reward(end: Array) -> Array:
     """Eq. 47's outer branches at a goal-plane crossing outside the frame: wide first, then over the bar."""
-    dx = np.abs(end[:, 0] - GOAL_CENTRE_M[0])
-    return np.where(dx > GOAL_HALF_WIDTH_M, -0.068 * dx + 0.75, -0.14 * (end[:, 2] - GOAL_CENTRE_M[2]) + 1.1708)
+    xp = array_namespace(end)
+    dx = xp.abs(end[:, 0] - GOAL_CENTRE_M[0])
+    return xp.where(dx > GOAL_HALF_WIDTH_M, -0.068 * dx + 0.75, -0.14 * (end[:, 2] - GOAL_CENTRE_M[2]) + 1.1708)
 
 
 class ShotTask(Task):
@@ -139,14 +143,16 @@ class ShotTask(Task):
     v0: as specified in SPEC.md §9 (beyond the paper, which has no figures for it).
     """
 
-    def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
+    uniforms = 3
+
+    def states_from_uniforms(self, u: Array) -> Array:
         """x0 ~ U[-15, 15], y0 ~ U[-30, -18], z0 = 0, keeper x_k ~ U[-1, 1]. Each state maps one row of
         three uniforms, so the first m states of any draw of n >= m are the same."""
-        u = rng.random((n, 3))
+        xp = array_namespace(u)
         x0 = X_RANGE_M[0] + (X_RANGE_M[1] - X_RANGE_M[0]) * u[:, 0]
         y0 = Y_RANGE_M[0] + (Y_RANGE_M[1] - Y_RANGE_M[0]) * u[:, 1]
         x_k = KEEPER_RANGE_M[0] + (KEEPER_RANGE_M[1] - KEEPER_RANGE_M[0]) * u[:, 2]
-        return np.column_stack([x0, y0, np.zeros(n), x_k])
+        return xp.column_stack([x0, y0, xp.zeros(u.shape[0]), x_k])
 
     def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """States with x0 > 0 mirrored to x0 < 0 (x0 and x_k flip sign): the state distribution, the goal,
@@ -157,31 +163,33 @@ class ShotTask(Task):
         folded[mirrored, 3] *= -1.0
         return folded, mirrored
 
-    def planes(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def planes(self, states: Array) -> tuple[Array, np.ndarray]:
         """The goal plane y = 0 ends the flight."""
-        return np.zeros((states.shape[0], 1)), np.array([True])
+        return array_namespace(states).zeros((states.shape[0], 1)), np.array([True])
 
-    def outcome(self, states: np.ndarray, result: FlightResult, params: FlightParams) -> Outcome:
+    def outcome(self, states: Array, result: Flights, params: Params) -> Outcome:
         """First event wins: ground or ceiling (``-2 delta``); the goal plane outside the frame (eq. 47's
         outer branches) or in it (``1.5 + 0.5 tanh(m / 0.5)``, m the keeper margin). Success: in the
         frame and not saved (m > 0)."""
+        xp = array_namespace(states)
         p0, x_k, end, t_f = states[:, 0:3], states[:, 3], result.end_pos_m, result.t_f_s
-        event = np.select(
+        event = xp.select(
             [result.event == Event.GROUND, result.event == Event.CEILING, result.event == Event.PLANE],
             [TaskEvent.GROUND, TaskEvent.CEILING, TaskEvent.GOAL_PLANE],
             TaskEvent.TIMEOUT,
         )
-        d_d = np.linalg.norm(p0 - GOAL_CENTRE_M, axis=1)
-        delta = np.linalg.norm(end - GOAL_CENTRE_M, axis=1) / d_d
+        centre = xp.asarray(GOAL_CENTRE_M)
+        d_d = xp.linalg.norm(p0 - centre, axis=1)
+        delta = xp.linalg.norm(end - centre, axis=1) / d_d
         at_goal = event == TaskEvent.GOAL_PLANE
         on_target = at_goal & in_frame(end)
         # Short of the goal plane the keeper never has to reach the ball: +inf (finite figures compare
         # equal to themselves, as gymnasium's determinism check needs; NaN would not).
-        margin = np.where(at_goal, keeper_margin(end[:, 0], end[:, 2], t_f, x_k), np.inf)
+        margin = xp.where(at_goal, keeper_margin(end[:, 0], end[:, 2], t_f, x_k), xp.inf)
         terms = {
-            "miss": np.where(at_goal, 0.0, -2.0 * delta),
-            "off_target": np.where(at_goal & ~on_target, off_target_reward(end), 0.0),
-            "on_target": np.where(on_target, 1.5 + 0.5 * np.tanh(margin / SAVE_SOFTNESS_M), 0.0),
+            "miss": xp.where(at_goal, 0.0, -2.0 * delta),
+            "off_target": xp.where(at_goal & ~on_target, off_target_reward(end), 0.0),
+            "on_target": xp.where(on_target, 1.5 + 0.5 * xp.tanh(margin / SAVE_SOFTNESS_M), 0.0),
         }
         return Outcome(
             reward=terms["miss"] + terms["off_target"] + terms["on_target"],
