@@ -109,7 +109,7 @@ def _train(args: argparse.Namespace) -> int:
         from football_bench.algorithms.irrl import IRRLConfig
         from football_bench.algorithms.train import train_irrl as train
 
-        overrides.update(repeats=args.k, target_networks=True if args.target_networks else None)
+        overrides.update(repeats=args.k, target_networks=True if args.target_networks else None, device=args.device)
         config = (
             IRRLConfig.from_toml(args.config, **overrides)
             if args.config
@@ -120,8 +120,8 @@ def _train(args: argparse.Namespace) -> int:
         from football_bench.algorithms.baselines import BaselineConfig
         from football_bench.algorithms.baselines import train_baseline as train
 
-        if args.k is not None or args.target_networks or args.setting != "fast":
-            raise ValueError("--k, --target-networks and --setting are IRRL's; the baselines take --config.")
+        if args.k is not None or args.target_networks or args.setting != "fast" or args.device is not None:
+            raise ValueError("--k, --target-networks, --setting and --device are IRRL's; the baselines take --config.")
         overrides["task"] = args.task
         if args.config:
             config = BaselineConfig.from_toml(args.config, **overrides)
@@ -317,6 +317,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--hidden", type=int, nargs="+", help="hidden layer widths of every network (default 512 384)")
     tr.add_argument("--k", type=int, help="flights averaged per (state, action); 1 is the no-averaging ablation")
     tr.add_argument("--target-networks", action="store_true", help="ablation: train with target networks")
+    tr.add_argument(
+        "--device",
+        help="IRRL: cpu (the host, numpy and the fast engine; default), cuda[:N] (the whole loop on the GPU) or auto",
+    )
     tr.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(run=_train)

@@ -14,15 +14,16 @@ import numpy as np
 import pytest
 import torch
 
-from football_bench.algorithms.irrl import IRRL, IRRLConfig
+from football_bench.algorithms.irrl import IRRL, IRRLConfig, TensorReplay
 from football_bench.algorithms.networks import Actor, ball_head
 from football_bench.algorithms.policy import policy_agent
-from football_bench.algorithms.problem import TaskProblem
+from football_bench.algorithms.problem import DeviceTaskProblem, TaskProblem, resolve_device
 from football_bench.algorithms.train import train_irrl, validate
 from football_bench.cli import main
 from football_bench.evaluation.contract import task_spec
 from football_bench.kicks import CurlAgent
 from football_bench.tasks import action_to_kick, chip_v0, get_task, kick_to_action, mirror_actions
+from football_bench.tasks.xp import array_namespace
 
 
 class NoisyTarget:
@@ -32,9 +33,10 @@ class NoisyTarget:
     obs_low, obs_high = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
 
     @staticmethod
-    def optimum(s: np.ndarray) -> np.ndarray:
-        z = np.zeros(len(s))
-        return np.column_stack([0.5 * s[:, 0], -0.4 * s[:, 1], z + 0.3, z, -0.2 * s[:, 0] * s[:, 1], z + 0.1])
+    def optimum(s):
+        xp = array_namespace(s)
+        z = xp.zeros(len(s))
+        return xp.column_stack([0.5 * s[:, 0], -0.4 * s[:, 1], z + 0.3, z, -0.2 * s[:, 0] * s[:, 1], z + 0.1])
 
     def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
         return rng.uniform(-1, 1, (n, 2))
@@ -43,6 +45,20 @@ class NoisyTarget:
         dist = np.linalg.norm(actions - self.optimum(states), axis=1, keepdims=True)
         rewards = -dist + rng.normal(0.0, 0.1, (len(states), repeats))
         return rewards, np.repeat(dist < 0.1, repeats, axis=1)
+
+
+class DeviceNoisyTarget(NoisyTarget):
+    """:class:`NoisyTarget` on CPU tensors, drawn from torch generators: IRRL's device path."""
+
+    device = torch.device("cpu")
+
+    def sample_states(self, rng, n):
+        return 2.0 * torch.rand((n, 2), generator=rng, dtype=torch.float64) - 1.0
+
+    def score(self, states, actions, rng, repeats):
+        dist = torch.linalg.vector_norm(actions - self.optimum(states), dim=1, keepdim=True)
+        rewards = -dist + 0.1 * torch.randn((len(states), repeats), generator=rng, dtype=torch.float64)
+        return rewards, (dist < 0.1).expand(-1, repeats)
 
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
@@ -66,11 +82,12 @@ def small_config(**kw) -> IRRLConfig:
     return IRRLConfig(**{**base, **kw})
 
 
+@pytest.mark.parametrize("problem", [NoisyTarget(), DeviceNoisyTarget()], ids=["host", "device"])
 @pytest.mark.parametrize("head", ["cube", "ball"])
-def test_irrl_learns_a_noisy_one_step_problem(head):
-    problem = NoisyTarget()  # its optimum lies under both caps, so both heads reach it
+def test_irrl_learns_a_noisy_one_step_problem(head, problem):
+    # The optimum lies under both caps, so both heads reach it; on the host and on a (CPU) torch device.
     learner = IRRL(small_config(actor_head=head), problem)
-    states = problem.sample_states(np.random.default_rng(99), 500)
+    states = NoisyTarget().sample_states(np.random.default_rng(99), 500)
     before = np.sqrt(np.sum((learner.act(states) - problem.optimum(states)) ** 2, axis=1)).mean()
     while learner.samples < learner.config.total_samples:
         learner.iteration()
@@ -79,15 +96,48 @@ def test_irrl_learns_a_noisy_one_step_problem(head):
     assert after < 0.08, f"mean distance to the optimum {after:.3f}"
 
 
-def test_same_seed_same_learning():
+@pytest.mark.parametrize("problem", [NoisyTarget(), DeviceNoisyTarget()], ids=["host", "device"])
+def test_same_seed_same_learning(problem):
     def run(seed):
-        learner = IRRL(small_config(seed=seed, total_samples=2_048), NoisyTarget())
+        learner = IRRL(small_config(seed=seed, total_samples=2_048), problem)
         while learner.samples < 2_048:
             learner.iteration()
         return learner.act(np.array([[0.3, -0.6]]))
 
     np.testing.assert_array_equal(run(1), run(1))
     assert not np.array_equal(run(1), run(2))
+
+
+def test_a_device_learner_keeps_its_loop_on_the_device_and_resumes_exactly():
+    config = tiny_pass_config(critic_updates_per_iteration=4, actor_head="ball", spin_free_after_samples=512)
+    problem = DeviceTaskProblem("pass", "cpu")
+    learner = IRRL(config, problem)
+    assert isinstance(learner.replay, TensorReplay)
+    for _ in range(3):  # warm-up, then the actor with noise (spin held), then spin free
+        stats = learner.iteration()
+    assert np.isfinite(list(stats.values())).all() and -5.0 < stats["train_reward"] < 2.0
+    assert learner.replay.a.device == problem.device and learner.replay.count == 768
+    snapshot = copy.deepcopy(learner.state_dict())
+    learner.iteration()
+    resumed = IRRL(config, DeviceTaskProblem("pass", "cpu"))
+    resumed.load_state_dict(snapshot)
+    resumed.iteration()
+    states = get_task("pass").sample_states(np.random.default_rng(4), 32)
+    np.testing.assert_array_equal(resumed.act(states), learner.act(states))
+    with pytest.raises(ValueError, match="mirror fold runs on the host only"):
+        IRRL(dataclasses.replace(config, mirror=True), problem)
+
+
+def test_cuda_without_a_gpu_is_refused_with_what_to_do(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert resolve_device("cpu") is None and resolve_device("auto") is None
+    with pytest.raises(ValueError, match=r"sees no CUDA GPU.*--device cpu"):
+        resolve_device("cuda")
+    with pytest.raises(ValueError, match="choose cpu, cuda, cuda:N or auto"):
+        resolve_device("tpu")
+    args = ["train", "irrl", "--task", "pass", "--device", "cuda", "--out", str(tmp_path / "run"), "--quiet"]
+    assert main(args) != 0
+    assert "sees no CUDA GPU" in capsys.readouterr().err
 
 
 def test_ball_head_gives_every_kick_under_the_caps_once():

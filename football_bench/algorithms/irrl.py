@@ -6,6 +6,11 @@ stores ``(s, a, mean reward)`` in the replay memory, fits the critic to the stor
 by MSE on random minibatches, and every ``actor_delay``-th critic update moves the actor along
 ``grad_a Q(s, mu(s))``. In a one-step problem the critic's target is the reward itself: no
 bootstrapping, hence no need for target networks.
+
+On the host (the default) states, exploration, flights (the fast engine) and the replay memory are
+numpy arrays. With a problem on a torch device (``problem.DeviceTaskProblem``, ``--device cuda``)
+all of it stays on that device: torch generators draw the states, the noise and the flights'
+parameters, the torch engine flies, the task scores tensors and the replay memory is tensors.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from football_bench.algorithms.config import RunConfig, irrl_config_path, irrl_s
 from football_bench.algorithms.networks import Actor, Critic
 from football_bench.algorithms.problem import OneStepProblem
 from football_bench.tasks import action_to_kick, kick_to_action, mirror_actions
+from football_bench.tasks.xp import array_namespace, is_tensor
 
 
 @dataclass
@@ -86,6 +92,9 @@ class IRRLConfig(RunConfig):
     """Ablation: act with, and train the actor against, Polyak-averaged copies of actor and critic."""
     tau: float = 0.01
     """Polyak rate of the target networks (Table 4's DDPG tau)."""
+    device: str = "cpu"
+    """Where training runs: ``cpu`` (numpy and the fast engine, on the host), ``cuda`` / ``cuda:N`` (the whole loop
+    on that GPU: torch engine, tensors, torch's random streams) or ``auto`` (``cuda`` where there is one)."""
 
     @classmethod
     def for_task(cls, task: str, setting: str = "fast", **overrides: Any) -> IRRLConfig:
@@ -145,15 +154,64 @@ class Replay:
         self.count, self.pos = n, int(d["pos"])
 
 
+class TensorReplay(Replay):
+    """:class:`Replay` as float32 tensors on a device, sampled with a torch generator there."""
+
+    def __init__(self, obs_dim: int, action_dim: int, size: int, device: torch.device) -> None:
+        self.device = device
+        self.s = torch.zeros((size, obs_dim), dtype=torch.float32, device=device)
+        self.a = torch.zeros((size, action_dim), dtype=torch.float32, device=device)
+        self.r = torch.zeros(size, dtype=torch.float32, device=device)
+        self.count = 0
+        self.pos = 0
+
+    def add(self, s: torch.Tensor, a: torch.Tensor, r: torch.Tensor) -> None:  # type: ignore[override]
+        size = len(self.r)
+        for start in range(0, len(s), size):
+            chunk = slice(start, start + size)
+            idx = (self.pos + torch.arange(len(s[chunk]), device=self.device)) % size
+            self.s[idx], self.a[idx], self.r[idx] = s[chunk], a[chunk], r[chunk]
+            self.pos = int((self.pos + len(idx)) % size)
+            self.count = min(self.count + len(idx), size)
+
+    def sample(self, rng: torch.Generator, n: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:  # type: ignore[override]
+        idx = torch.randint(0, self.count, (n,), generator=rng, device=self.device)
+        return self.s[idx], self.a[idx], self.r[idx]
+
+    def state_dict(self) -> dict[str, Any]:
+        n = self.count
+        return {"s": self.s[:n].cpu(), "a": self.a[:n].cpu(), "r": self.r[:n].cpu(), "pos": self.pos}
+
+    def load_state_dict(self, d: dict[str, Any]) -> None:
+        n = len(d["r"])
+        self.s[:n], self.a[:n], self.r[:n] = (torch.as_tensor(d[k], device=self.device) for k in ("s", "a", "r"))
+        self.count, self.pos = n, int(d["pos"])
+
+
+def torch_generators(seed: int, n: int, device: torch.device) -> list[torch.Generator]:
+    """``n`` independent torch generators on ``device``, seeded from ``seed``'s ``SeedSequence``."""
+    seeds = (int(s.generate_state(1, np.uint64)[0]) for s in np.random.SeedSequence(seed).spawn(n))
+    return [torch.Generator(device=device).manual_seed(s) for s in seeds]
+
+
 class IRRL:
-    """The learner: networks, optimizers, replay memory and random streams of one run."""
+    """The learner: networks, optimizers, replay memory and random streams of one run.
+
+    A problem with a ``device`` (a torch device) puts the whole loop on it; else it runs on the host.
+    """
 
     def __init__(self, config: IRRLConfig, problem: OneStepProblem) -> None:
         self.config, self.problem = config, problem
+        self.device: torch.device | None = getattr(problem, "device", None)
+        if self.device is not None and config.mirror:
+            raise ValueError("the mirror fold runs on the host only; train with mirror = false or --device cpu.")
         torch.manual_seed(config.seed)
         low, high = problem.obs_low, problem.obs_high
         self.actor = Actor(low, high, tuple(config.hidden), config.actor_head)
         self.critic = Critic(low, high, tuple(config.hidden))
+        if self.device is not None:
+            self.actor.to(self.device)
+            self.critic.to(self.device)
         if config.spin_free_after_samples > 0:
             with torch.no_grad():
                 self.actor.net[-1].weight[SPIN].zero_()
@@ -162,21 +220,37 @@ class IRRL:
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=config.critic_lr)
         self.target_actor = copy.deepcopy(self.actor) if config.target_networks else None
         self.target_critic = copy.deepcopy(self.critic) if config.target_networks else None
-        self.replay = Replay(len(low), 6, config.replay_size)
         streams = np.random.SeedSequence(config.seed).spawn(4)
         self.rng_states, self.rng_noise, self.rng_flights, self.rng_start = (np.random.default_rng(s) for s in streams)
+        self.gens: list[torch.Generator] = []
+        """On a device: the streams of states, noise and flights there (``rng_start`` stays on the host)."""
+        if self.device is None:
+            self.replay = Replay(len(low), 6, config.replay_size)
+        else:
+            self.replay = TensorReplay(len(low), 6, config.replay_size, self.device)
+            self.gens = torch_generators(config.seed, 3, self.device)
         self.samples = 0
         self.critic_updates = 0
 
     def act(self, states: np.ndarray) -> np.ndarray:
-        """The greedy policy mu(s) (the target actor's, with target networks), on the states as drawn."""
+        """The greedy policy mu(s) (the target actor's, with target networks), on the states as drawn (numpy,
+        on the host, wherever the learner runs)."""
         folded, mirrored = self._fold(states)
-        return mirror_actions(self._act(folded), mirrored)
-
-    def _act(self, folded: np.ndarray) -> np.ndarray:
-        actor = self.target_actor or self.actor
         with torch.no_grad():
-            return actor(torch.as_tensor(folded, dtype=torch.float32)).numpy()
+            return mirror_actions(self._net_actor()(self._tensor(folded)).cpu().numpy(), mirrored)
+
+    def _net_actor(self) -> Actor:
+        return self.target_actor or self.actor
+
+    def _tensor(self, x: Any) -> torch.Tensor:
+        """``x`` as the networks' float32 input, on their device."""
+        return torch.as_tensor(x, dtype=torch.float32, device=self.device)
+
+    def _act(self, folded: Any) -> Any:
+        """mu(folded states): numpy on the host, a tensor on a device."""
+        with torch.no_grad():
+            out = self._net_actor()(self._tensor(folded))
+        return out if self.device is not None else out.numpy()
 
     def _fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The states the networks see (``mirror``: folded), and which were mirrored."""
@@ -197,9 +271,7 @@ class IRRL:
             kicks = mirror_actions(kicks, mirrored)  # the folded states' kicks: the mirror is its own inverse
             if c.actor_head == "ball":
                 kicks = kick_to_action(*action_to_kick(kicks))
-            loss = torch.nn.functional.mse_loss(
-                self.actor(torch.as_tensor(states, dtype=torch.float32)), torch.as_tensor(kicks, dtype=torch.float32)
-            )
+            loss = torch.nn.functional.mse_loss(self.actor(self._tensor(states)), self._tensor(kicks))
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -210,26 +282,28 @@ class IRRL:
     def iteration(self) -> dict[str, float]:
         """Draw, act, fly K times, store, update. Returns the iteration's training statistics."""
         c = self.config
-        states = self.problem.sample_states(self.rng_states, c.states_per_iteration)
+        rng_states, rng_flights = (self.gens[0], self.gens[2]) if self.gens else (self.rng_states, self.rng_flights)
+        states = self.problem.sample_states(rng_states, c.states_per_iteration)
         folded, mirrored = self._fold(states)
         spin_held = self.spin_held
         if self.samples < c.warmup_samples:
-            actions = self.rng_noise.uniform(-1, 1, (len(states), 6)).astype(np.float32)
+            actions = self._uniform_actions(len(states))
         else:
-            noise = self.rng_noise.normal(0.0, c.noise_std(self.samples), (len(states), 6))
-            actions = np.clip(self._act(folded) + noise, -1.0, 1.0).astype(np.float32)
+            noise = self._noise(len(states), c.noise_std(self.samples))
+            actions = _float32(array_namespace(noise).clip(self._act(folded) + noise, -1.0, 1.0))
         if spin_held:
             actions[:, SPIN] = 0.0
         if c.actor_head == "ball":
-            actions = kick_to_action(*action_to_kick(actions)).astype(np.float32)
-        rewards, success = self.problem.score(states, mirror_actions(actions, mirrored), self.rng_flights, c.repeats)
+            actions = _float32(kick_to_action(*action_to_kick(_float64(actions))))
+        kicks = _float64(actions) if self.device is not None else mirror_actions(actions, mirrored)
+        rewards, success = self.problem.score(states, kicks, rng_flights, c.repeats)
         scale = 1.0 - (1.0 - c.lr_final_fraction) * min(self.samples / max(c.total_samples, 1), 1.0)
         for opt, lr in ((self.actor_opt, c.actor_lr), (self.critic_opt, c.critic_lr)):
             for group in opt.param_groups:
                 group["lr"] = lr * scale
-        self.replay.add(folded.astype(np.float32), actions, rewards.mean(axis=1).astype(np.float32))
+        self.replay.add(_float32(folded), actions, _float32(rewards.mean(1)))
         self.samples += len(states)
-        critic_loss = actor_q = 0.0
+        critic_loss = actor_q = torch.zeros(())
         for _ in range(c.critic_updates_per_iteration):
             critic_loss = self._critic_step()
             if self.critic_updates % c.actor_delay == 0:
@@ -239,37 +313,55 @@ class IRRL:
                     self._polyak(self.actor, self.target_actor)
                     self._polyak(self.critic, self.target_critic)
         return {
-            "critic_loss": critic_loss,
-            "actor_q": actor_q,
-            "train_success": float(success.mean()),
+            "critic_loss": float(critic_loss),
+            "actor_q": float(actor_q),
+            "train_success": float(success.sum()) / len(success.reshape(-1)),
             "train_reward": float(rewards.mean()),
         }
+
+    def _uniform_actions(self, n: int) -> Any:
+        """Warm-up actions, uniform in [-1, 1]^6, float32."""
+        if self.device is None:
+            return self.rng_noise.uniform(-1, 1, (n, 6)).astype(np.float32)
+        u = torch.rand((n, 6), generator=self.gens[1], dtype=torch.float64, device=self.device)
+        return (2.0 * u - 1.0).float()
+
+    def _noise(self, n: int, std: float) -> Any:
+        """Gaussian exploration noise ``(n, 6)`` of ``std`` (float64)."""
+        if self.device is None:
+            return self.rng_noise.normal(0.0, std, (n, 6))
+        return std * torch.randn((n, 6), generator=self.gens[1], dtype=torch.float64, device=self.device)
 
     @property
     def spin_held(self) -> bool:
         """Whether the next iteration holds spin at zero (``spin_free_after_samples``)."""
         return self.samples < self.config.spin_free_after_samples
 
-    def _critic_step(self) -> float:
-        s, a, r = self.replay.sample(self.rng_states, self.config.batch_size)
+    @property
+    def _rng_replay(self) -> np.random.Generator | torch.Generator:
+        return self.gens[0] if self.gens else self.rng_states
+
+    def _critic_step(self) -> torch.Tensor:
+        """One critic update; returns its loss (a tensor: read on the host only when reported)."""
+        s, a, r = self.replay.sample(self._rng_replay, self.config.batch_size)
         loss = torch.nn.functional.mse_loss(self.critic(s, a), r)
         self.critic_opt.zero_grad()
         loss.backward()
         self.critic_opt.step()
         self.critic_updates += 1
-        return loss.item()
+        return loss.detach()
 
-    def _actor_step(self, spin_held: bool) -> float:
-        s, _, _ = self.replay.sample(self.rng_states, self.config.batch_size)
+    def _actor_step(self, spin_held: bool) -> torch.Tensor:
+        s, _, _ = self.replay.sample(self._rng_replay, self.config.batch_size)
         critic = self.target_critic or self.critic
         action = self.actor(s)
         if spin_held:
-            action = action * SPIN_OFF  # no gradient reaches the spin outputs
+            action = action * SPIN_OFF.to(action.device)  # no gradient reaches the spin outputs
         q = critic(s, action).mean()
         self.actor_opt.zero_grad()
         (-q).backward()
         self.actor_opt.step()
-        return q.item()
+        return q.detach()
 
     def _polyak(self, online: torch.nn.Module, target: torch.nn.Module) -> None:
         with torch.no_grad():
@@ -286,6 +378,7 @@ class IRRL:
             "target_critic": self.target_critic.state_dict() if self.target_critic else None,
             "replay": self.replay.state_dict(),
             "rngs": [g.bit_generator.state for g in self._rngs],
+            "device_rngs": [g.get_state() for g in self.gens],
             "torch_rng": torch.get_rng_state(),
             "samples": self.samples,
             "critic_updates": self.critic_updates,
@@ -302,6 +395,8 @@ class IRRL:
         self.replay.load_state_dict(d["replay"])
         for g, state in zip(self._rngs, d["rngs"], strict=True):
             g.bit_generator.state = state
+        for gen, state in zip(self.gens, d.get("device_rngs", []), strict=True):
+            gen.set_state(state)
         torch.set_rng_state(d["torch_rng"])
         self.samples, self.critic_updates = int(d["samples"]), int(d["critic_updates"])
 
@@ -325,3 +420,11 @@ class IRRL:
             "task": self.config.task,
             "samples": self.samples,
         }
+
+
+def _float32(x: Any) -> Any:
+    return x.float() if is_tensor(x) else np.asarray(x).astype(np.float32)
+
+
+def _float64(x: Any) -> Any:
+    return x.double() if is_tensor(x) else x

@@ -1,7 +1,8 @@
 """What a one-step learner trains on: states to draw and (state, action) pairs to score K times.
 
-``TaskProblem`` wraps a benchmark task (the batched task API); tests use small problems
-with a known optimum through the same interface.
+``TaskProblem`` wraps a benchmark task (the batched task API) on the host; ``DeviceTaskProblem``
+the same task on a torch device, in tensors there. Tests use small problems with a known optimum
+through the same interface.
 """
 
 from __future__ import annotations
@@ -9,7 +10,9 @@ from __future__ import annotations
 from typing import Protocol
 
 import numpy as np
+import torch
 
+from football_bench.physics import make_engine
 from football_bench.tasks import Task, get_task
 
 
@@ -46,3 +49,47 @@ class TaskProblem:
     def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The task's mirror fold (``Task.fold``): the states with one side mirrored, and which were."""
         return self.task.fold(states)
+
+
+def resolve_device(device: str) -> torch.device | None:
+    """The torch device that ``--device`` names, or None for the host path (``cpu``); ``auto``: CUDA where
+    torch sees a GPU, else the host. Refuses a CUDA device torch cannot use, saying what to do."""
+    if device == "auto":
+        return torch.device("cuda") if torch.cuda.is_available() else None
+    if device == "cpu":
+        return None
+    try:
+        resolved = torch.device(device)
+    except RuntimeError:
+        raise ValueError(f"device {device!r}: choose cpu, cuda, cuda:N or auto.") from None
+    if resolved.type != "cuda":
+        raise ValueError(f"device {device!r}: choose cpu, cuda, cuda:N or auto.")
+    if not torch.cuda.is_available():
+        raise ValueError(
+            f"device {device!r} asked for, but this torch ({torch.__version__}) sees no CUDA GPU "
+            "(torch.cuda.is_available() is False): install a CUDA build of torch on a machine with a GPU, "
+            "or train with --device cpu (or auto)."
+        )
+    if resolved.index is not None and resolved.index >= torch.cuda.device_count():
+        raise ValueError(f"device {device!r}: this machine has {torch.cuda.device_count()} CUDA device(s).")
+    return resolved
+
+
+class DeviceTaskProblem:
+    """A benchmark task on a torch device: states and flights' parameters drawn there from torch generators,
+    flown by the torch engine (float64) and scored on tensors, nothing leaving the device."""
+
+    def __init__(self, task: Task | str, device: torch.device | str = "cpu") -> None:
+        self.task = get_task(task) if isinstance(task, str) else task
+        self.device = torch.device(device)
+        self.engine = make_engine("torch", device=self.device)
+        self.obs_low, self.obs_high = self.task.obs_low, self.task.obs_high
+
+    def sample_states(self, rng: torch.Generator, n: int) -> torch.Tensor:
+        return self.task.sample_states_on(rng, n)
+
+    def score(
+        self, states: torch.Tensor, actions: torch.Tensor, rng: torch.Generator, repeats: int
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        outcome = self.task.fly_tensors(states, actions, rng, self.engine, repeats)  # type: ignore[arg-type]
+        return outcome.reward, outcome.success

@@ -25,7 +25,7 @@ import torch
 from tqdm import tqdm
 
 from football_bench.algorithms.irrl import IRRL, IRRLConfig
-from football_bench.algorithms.problem import OneStepProblem, TaskProblem
+from football_bench.algorithms.problem import DeviceTaskProblem, OneStepProblem, TaskProblem, resolve_device
 from football_bench.evaluation.contract import task_spec
 from football_bench.kicks import load_start_agent
 
@@ -171,14 +171,16 @@ def progress_bar(total: int, initial: int, progress: bool, desc: str) -> tqdm:
 def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, progress: bool = True) -> dict:
     """Train IRRL under ``config`` into ``run_dir``; returns the run's summary."""
     run_dir = Path(run_dir)
+    device = resolve_device(config.device)
     checkpoint = check_run_dir(run_dir, resume)
-    problem = TaskProblem(config.task, config.engine)
-    learner = IRRL(config, problem)
+    problem = TaskProblem(config.task, config.engine)  # validation: on the host, the fast engine, wherever it trains
+    learner = IRRL(config, problem if device is None else DeviceTaskProblem(config.task, device))
     rows: list[dict[str, float]] = []
     elapsed = 0.0
     if resume:
         saved = load_checkpoint(checkpoint)
-        check_same_settings(run_dir, saved["config"], dataclasses.asdict(config))
+        # A run from before --device ran on the host.
+        check_same_settings(run_dir, {"device": "cpu", **saved["config"]}, dataclasses.asdict(config))
         learner.load_state_dict(saved["learner"])
         rows, elapsed = saved["curve"], saved["elapsed_s"]
     elif config.start_agent:
