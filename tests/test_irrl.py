@@ -7,7 +7,10 @@ import csv
 import dataclasses
 import hashlib
 import json
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -126,6 +129,25 @@ def test_a_device_learner_keeps_its_loop_on_the_device_and_resumes_exactly():
     np.testing.assert_array_equal(resumed.act(states), learner.act(states))
     with pytest.raises(ValueError, match="mirror fold runs on the host only"):
         IRRL(dataclasses.replace(config, mirror=True), problem)
+
+
+def test_torch_keeps_its_thread_count_through_the_fast_engine_flights_of_training():
+    # A fresh process: numba's thread pool, launched by the first parallel flight, sets the OpenMP
+    # runtime's thread count (torch's too) to NUMBA_NUM_THREADS. Training must keep torch's.
+    code = (
+        "import torch\n"
+        "from football_bench.algorithms.irrl import IRRL, IRRLConfig\n"
+        "from football_bench.algorithms.problem import TaskProblem\n"
+        "config = IRRLConfig.for_task('pass', states_per_iteration=64, critic_updates_per_iteration=1, "
+        "hidden=[8], warmup_samples=64)\n"
+        "learner = IRRL(config, TaskProblem('pass'))\n"
+        "before = torch.get_num_threads()\n"
+        "learner.iteration(); learner.iteration()\n"
+        "print(before, torch.get_num_threads())\n"
+    )
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "2"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["1", "1"], out.stdout + out.stderr
 
 
 def test_cuda_without_a_gpu_is_refused_with_what_to_do(tmp_path, capsys, monkeypatch):

@@ -7,6 +7,8 @@ through the same interface.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Protocol
 
 import numpy as np
@@ -29,6 +31,19 @@ class OneStepProblem(Protocol):
         ...
 
 
+@contextmanager
+def torch_threads_held() -> Iterator[None]:
+    """Keep torch's thread count across a fast-engine call: each parallel numba launch sets the OpenMP
+    runtime's thread count, which torch shares, to numba's (all cores by default), which would undo a
+    run's one-thread setting (``OMP_NUM_THREADS=1``, ``torch.set_num_threads``) after its first flight."""
+    threads = torch.get_num_threads()
+    try:
+        yield
+    finally:
+        if torch.get_num_threads() != threads:
+            torch.set_num_threads(threads)
+
+
 class TaskProblem:
     """A benchmark task as a one-step problem, flown on the given engine."""
 
@@ -43,7 +58,8 @@ class TaskProblem:
     def score(
         self, states: np.ndarray, actions: np.ndarray, rng: np.random.Generator, repeats: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        outcome, _ = self.task.fly(states, actions, rng, repeats=repeats, engine=self.engine)
+        with torch_threads_held():
+            outcome, _ = self.task.fly(states, actions, rng, repeats=repeats, engine=self.engine)
         return outcome.reward, outcome.success
 
     def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
