@@ -1,5 +1,6 @@
 """Kicks per second of the torch engine on the device it finds, against the fast engine in
-the same run, with float64's and float32's landing errors against DOP853; writes a JSON.
+the same run, with float64's and float32's landing errors against DOP853, and IRRL's training
+states per second on that device against the host path; writes a JSON.
 
     python benchmarks/bench_gpu.py [--device cuda|cpu] [--quick] [--[no-]compile] [--out PATH]
 
@@ -8,7 +9,10 @@ already on the device, in float64 and float32, eager and (``--compile``, the def
 GPU) with the sub-step fused by ``torch.compile`` (compile time not counted). A size is
 skipped when the previous size's rate says it would take longer than ``--budget-s`` or need
 more memory than the device has free (on a CPU only the first few sizes fit). The fast
-engine is measured at the same sizes under the same limits. About 5 minutes on a GPU;
+engine is measured at the same sizes under the same limits. Then IRRL trains ``--irrl-states``
+states (20k; the first task's default config) twice: on the device (the whole loop there, as
+``--device cuda`` trains; on a CPU, torch tensors on it) and on the host path (numpy, the fast
+engine: ``--device cpu``), each timed from its first iteration. About 5 minutes on a GPU;
 ``--quick`` (a smaller budget and 100 reference kicks) for a few minutes on a CPU.
 """
 
@@ -28,8 +32,11 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from football_bench.algorithms.irrl import IRRL, IRRLConfig
+from football_bench.algorithms.problem import DeviceTaskProblem, OneStepProblem, TaskProblem
 from football_bench.physics import Event, FlightParams, make_engine, sample_kick_mix
 from football_bench.physics.torch_engine import TorchEngine
+from football_bench.tasks import TASKS
 from tests.reference import reference_flights
 
 BATCH_SIZES = [1_000, 4_000, 16_000, 64_000, 250_000, 1_000_000, 4_000_000]
@@ -80,6 +87,18 @@ def timed(fn: Callable[[], object], sync: Callable[[], None], seconds_hint: floa
     return best
 
 
+def irrl_rate(problem: OneStepProblem, task: str, n_states: int, sync: Callable[[], None]) -> dict[str, float]:
+    """IRRL's training states per second over ``n_states`` states of ``task``'s default config on ``problem``."""
+    config = IRRLConfig.for_task(task, total_samples=n_states, start_agent="", mirror=False)
+    learner = IRRL(config, problem)
+    start = time.perf_counter()
+    while learner.samples < n_states:
+        learner.iteration()
+    sync()
+    seconds = time.perf_counter() - start
+    return {"states": learner.samples, "seconds": seconds, "states_per_s": learner.samples / seconds}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
@@ -90,7 +109,10 @@ def main() -> None:
         "--compile", action=argparse.BooleanOptionalAction, help="also torch.compile (default: on a GPU)"
     )
     parser.add_argument("--threads", type=int, default=torch.get_num_threads(), help="torch threads on a CPU")
-    parser.add_argument("--out", type=Path, help="JSON path (default benchmarks/results/bench_gpu_<device>.json)")
+    parser.add_argument("--irrl-states", type=int, default=20_000, help="IRRL training states per path")
+    parser.add_argument(
+        "--out", type=Path, help="JSON path (default benchmarks/results/bench_gpu_<device>[_quick].json)"
+    )
     args = parser.parse_args()
     budget_s = args.budget_s or (8.0 if args.quick else 30.0)
     n_check = args.check or (100 if args.quick else 300)
@@ -181,6 +203,17 @@ def main() -> None:
             f"same events: {same_events}"
         )
 
+    task = next(iter(TASKS))
+    irrl: dict[str, dict[str, float]] = {}
+    paths = {f"device_{device.type}": DeviceTaskProblem(task, device), "host": TaskProblem(task)}
+    for key, problem in paths.items():
+        torch.set_num_threads(args.threads)
+        irrl[key] = irrl_rate(problem, task, args.irrl_states, sync)
+        progress(
+            f"IRRL {TASKS[task].id}, {key} path: {irrl[key]['states']:,} states in "
+            f"{irrl[key]['seconds']:.1f} s = {irrl[key]['states_per_s']:,.0f} states/s"
+        )
+
     best = {key: max(r.values()) for key, r in rates.items() if r}
     progress("best kicks/s: " + ", ".join(f"{key} {rate:,.0f}" for key, rate in best.items()))
     figures = {
@@ -195,10 +228,11 @@ def main() -> None:
         "skipped": skipped,
         "end_error_vs_dop853_mm": {"kicks": n_check, **errors_mm},
         "max_gap_to_fast_engine_mm": {"kicks": n_agree, **agreement_mm},
+        "irrl_training": {"task": TASKS[task].id, "torch_threads": args.threads, **irrl},
         "wall_s": time.perf_counter() - start,
         "load_average_1min": {"start": load_before, "end": os.getloadavg()[0]},
     }
-    out = args.out or RESULTS / f"bench_gpu_{device.type}.json"
+    out = args.out or RESULTS / f"bench_gpu_{device.type}{'_quick' * args.quick}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(figures, indent=2) + "\n")
     progress(f"wrote {out} ({figures['wall_s']:.0f} s)")

@@ -236,11 +236,8 @@ class IRRL:
         """The greedy policy mu(s) (the target actor's, with target networks), on the states as drawn (numpy,
         on the host, wherever the learner runs)."""
         folded, mirrored = self._fold(states)
-        with torch.no_grad():
-            return mirror_actions(self._net_actor()(self._tensor(folded)).cpu().numpy(), mirrored)
-
-    def _net_actor(self) -> Actor:
-        return self.target_actor or self.actor
+        actions = self._act(folded)
+        return mirror_actions(actions.cpu().numpy() if is_tensor(actions) else actions, mirrored)
 
     def _tensor(self, x: Any) -> torch.Tensor:
         """``x`` as the networks' float32 input, on their device."""
@@ -249,7 +246,7 @@ class IRRL:
     def _act(self, folded: Any) -> Any:
         """mu(folded states): numpy on the host, a tensor on a device."""
         with torch.no_grad():
-            out = self._net_actor()(self._tensor(folded))
+            out = (self.target_actor or self.actor)(self._tensor(folded))
         return out if self.device is not None else out.numpy()
 
     def _fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

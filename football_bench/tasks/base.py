@@ -201,8 +201,8 @@ class Task(ABC):
         """The states ``(n, obs_dim)`` [SI units] that the rows of uniforms ``u`` ``(n, uniforms)`` map to,
         on numpy arrays and torch tensors alike (``tasks.xp``)."""
         raise ValueError(
-            f"{self.id} draws its states on the host only; give it `uniforms` and `states_from_uniforms` "
-            "to draw them on a torch device."
+            f"{self.id} has no state map: give it `uniforms` and `states_from_uniforms` (or its own "
+            "`sample_states`, which draws on the host only) to draw its states on a torch device."
         )
 
     def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
