@@ -52,7 +52,8 @@ def time_reward(t_s: Array) -> Array:
 
 @dataclass(frozen=True)
 class Outcome:
-    """Outcomes of flights, every array of the same leading shape (``(n,)`` or ``(n, K)``).
+    """Outcomes of flights, every array of the same leading shape (``(n,)`` or ``(n, K)``): numpy arrays, or
+    torch tensors on the engine's device from :meth:`Task.fly_tensors`.
 
     ``reward`` equals the sum of ``terms`` (each term is zero where its branch is not taken).
     """
