@@ -127,8 +127,16 @@ def test_a_device_learner_keeps_its_loop_on_the_device_and_resumes_exactly():
     resumed.iteration()
     states = get_task("pass").sample_states(np.random.default_rng(4), 32)
     np.testing.assert_array_equal(resumed.act(states), learner.act(states))
-    with pytest.raises(ValueError, match="mirror fold runs on the host only"):
-        IRRL(dataclasses.replace(config, mirror=True), problem)
+
+
+def test_a_device_learner_folds_the_mirror_on_the_device():
+    config = tiny_chip_config(start_agent="", mirror=True, states_per_iteration=256, warmup_samples=256)
+    learner = IRRL(config, DeviceTaskProblem("chip", "cpu"))
+    for _ in range(2):
+        learner.iteration()
+    stored = learner.replay.s[: learner.replay.count]
+    assert learner.replay.count == 512 and not (stored[:, 3] == 3.0).any()  # dr = 3 folded onto dr = 1
+    assert (stored[:, 3] == 1.0).any() and (stored[:, 3] == 2.0).any()
 
 
 def test_torch_keeps_its_thread_count_through_the_fast_engine_flights_of_training():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from football_bench.tasks import TASKS
+from football_bench.tasks import TASKS, Task
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -140,3 +140,21 @@ def task_kicks(actions):
     from football_bench.tasks import action_to_kick
 
     return action_to_kick(actions)
+
+
+@pytest.mark.parametrize("name", [n for n, t in TASKS.items() if type(t).fold is not Task.fold])
+def test_the_mirror_fold_on_tensors_is_the_numpy_one(name):
+    import torch
+
+    from football_bench.tasks import mirror_actions
+
+    task = TASKS[name]
+    states = task.sample_states(np.random.default_rng(2), 200)
+    folded, mirrored = task.fold(states)
+    t_folded, t_mirrored = task.fold(torch.from_numpy(states))
+    assert 0 < mirrored.sum() < 200
+    np.testing.assert_array_equal(t_folded.numpy(), folded)
+    np.testing.assert_array_equal(t_mirrored.numpy(), mirrored)
+    actions = np.random.default_rng(3).uniform(-1, 1, (200, 6))
+    on_tensors = mirror_actions(torch.from_numpy(actions), t_mirrored).numpy()
+    np.testing.assert_array_equal(on_tensors, mirror_actions(actions, mirrored))

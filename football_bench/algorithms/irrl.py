@@ -203,8 +203,6 @@ class IRRL:
     def __init__(self, config: IRRLConfig, problem: OneStepProblem) -> None:
         self.config, self.problem = config, problem
         self.device: torch.device | None = getattr(problem, "device", None)
-        if self.device is not None and config.mirror:
-            raise ValueError("the mirror fold runs on the host only; train with mirror = false or --device cpu.")
         torch.manual_seed(config.seed)
         low, high = problem.obs_low, problem.obs_high
         self.actor = Actor(low, high, tuple(config.hidden), config.actor_head)
@@ -292,7 +290,10 @@ class IRRL:
             actions[:, SPIN] = 0.0
         if c.actor_head == "ball":
             actions = _float32(kick_to_action(*action_to_kick(_float64(actions))))
-        kicks = _float64(actions) if self.device is not None else mirror_actions(actions, mirrored)
+        if self.device is None or c.mirror:
+            kicks = _float64(mirror_actions(actions, mirrored))
+        else:
+            kicks = _float64(actions)  # nothing mirrored: no mask to apply
         rewards, success = self.problem.score(states, kicks, rng_flights, c.repeats)
         scale = 1.0 - (1.0 - c.lr_final_fraction) * min(self.samples / max(c.total_samples, 1), 1.0)
         for opt, lr in ((self.actor_opt, c.actor_lr), (self.critic_opt, c.critic_lr)):

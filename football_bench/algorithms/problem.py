@@ -109,3 +109,7 @@ class DeviceTaskProblem:
     ) -> tuple[torch.Tensor, torch.Tensor]:
         outcome = self.task.fly_tensors(states, actions, rng, self.engine, repeats)  # type: ignore[arg-type]
         return outcome.reward, outcome.success
+
+    def fold(self, states: torch.Tensor | np.ndarray) -> tuple[torch.Tensor | np.ndarray, torch.Tensor | np.ndarray]:
+        """The task's mirror fold (``Task.fold``), on tensors where the states are tensors."""
+        return self.task.fold(states)

@@ -87,9 +87,15 @@ MIRROR_SIGNS = np.array([-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
 becomes (w_x, -w_y, -w_z)."""
 
 
-def mirror_actions(actions: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+def mirror_actions(actions: Any, rows: Any = None) -> Any:
     """The actions ``(n, 6)`` of the kicks mirrored in the plane x = 0 (their own inverse); with ``rows``
-    (a boolean mask, ``(n,)``) only those rows, the others as they are. Keeps a floating dtype."""
+    (a boolean mask, ``(n,)``) only those rows, the others as they are. Keeps a floating dtype. Tensors
+    (with a tensor mask) stay on their device, unchecked."""
+    if is_tensor(actions):
+        import torch
+
+        mirrored = actions * torch.as_tensor(MIRROR_SIGNS, dtype=actions.dtype, device=actions.device)
+        return mirrored if rows is None else torch.where(rows[:, None], mirrored, actions)
     arr = np.asarray(actions)
     mirrored = _check("action", arr, ACTION_DIM) * MIRROR_SIGNS
     if rows is not None:

@@ -23,7 +23,7 @@ import numpy as np
 
 from football_bench.physics import Engine, FlightParams, FlightResult, make_engine
 from football_bench.tasks.action import action_to_kick, kick_to_action, mirror_actions
-from football_bench.tasks.xp import Array, Flights, Params, array_namespace
+from football_bench.tasks.xp import Array, Flights, Params, array_namespace, is_tensor
 
 if TYPE_CHECKING:
     import torch
@@ -257,10 +257,11 @@ class Task(ABC):
         """A figure of the states to break test successes down by (``docs/results.md``); None: no table."""
         return None
 
-    def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def fold(self, states: Array) -> tuple[Array, Array]:
         """The states with those of one side mirrored onto the other in the plane x = 0, and which were
         mirrored, for a task whose state distribution, rules and reward are symmetric under that mirror
-        (a mirrored state with the mirrored kick, ``mirror_actions``, scores the same, flight for flight)."""
+        (a mirrored state with the mirrored kick, ``mirror_actions``, scores the same, flight for flight).
+        Numpy arrays or tensors (on their device)."""
         raise ValueError(f"{self.id} has no mirror fold in this suite; train it with mirror = false.")
 
     def act_folded(self, act: Callable[[np.ndarray], np.ndarray], states: np.ndarray) -> np.ndarray:
@@ -268,6 +269,10 @@ class Task(ABC):
         side of the fold acting on both."""
         folded, mirrored = self.fold(states)
         return mirror_actions(act(folded.astype(np.float32)), mirrored)
+
+    def own_copy(self, states: Array) -> Array:
+        """A copy of ``states`` to change: checked float64 numpy (``check_states``), or a tensor's clone."""
+        return states.clone() if is_tensor(states) else self.check_states(states).copy()
 
     def check_states(self, states: np.ndarray) -> np.ndarray:
         """``states`` as float64 ``(n, obs_dim)``, or a ``ValueError`` saying what is wrong."""

@@ -233,10 +233,10 @@ class ChipTask(Task):
             raise ValueError(f"{self.id} state dr (column 3) must be 1, 2 or 3; got {np.unique(arr[:, 3])}.")
         return arr
 
-    def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def fold(self, states: Array) -> tuple[Array, Array]:
         """dr = 3 states mirrored into dr = 1 ones (x0 and x_w flip sign); the state distribution, the
         wall rule and the reward are symmetric in x, so the mirrored kick scores the same."""
-        folded = self.check_states(states).copy()
+        folded = self.own_copy(states)
         mirrored = folded[:, 3] == 3.0
         folded[mirrored, 0] *= -1.0
         folded[mirrored, 4] *= -1.0

@@ -154,10 +154,10 @@ class ShotTask(Task):
         x_k = KEEPER_RANGE_M[0] + (KEEPER_RANGE_M[1] - KEEPER_RANGE_M[0]) * u[:, 2]
         return xp.column_stack([x0, y0, xp.zeros(u.shape[0]), x_k])
 
-    def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def fold(self, states: Array) -> tuple[Array, Array]:
         """States with x0 > 0 mirrored to x0 < 0 (x0 and x_k flip sign): the state distribution, the goal,
         the keeper and the reward are symmetric in x, so the mirrored kick scores the same."""
-        folded = self.check_states(states).copy()
+        folded = self.own_copy(states)
         mirrored = folded[:, 0] > 0.0
         folded[mirrored, 0] *= -1.0
         folded[mirrored, 3] *= -1.0
