@@ -17,11 +17,18 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from football_bench.physics import Engine, FlightParams, FlightResult, make_engine
 from football_bench.tasks.action import action_to_kick, kick_to_action, mirror_actions
+from football_bench.tasks.xp import Array, Flights, Params, array_namespace, is_tensor
+
+if TYPE_CHECKING:
+    import torch
+
+    from football_bench.physics.torch_engine import TorchEngine
 
 TIME_COST_REF_SPM: float = 0.055
 """t_0 of eqs. 40 and 48: the expected unit time cost [s/m]."""
@@ -37,14 +44,16 @@ class TaskEvent(IntEnum):
     TIMEOUT = 4  #: the flight-time guard (never expected)
 
 
-def time_reward(t_s: np.ndarray) -> np.ndarray:
-    """Eqs. 40 / 48: ``1 - max(t_s - t_0, 0)^0.15`` for unit time cost ``t_s`` [s/m]."""
-    return 1.0 - np.maximum(np.asarray(t_s) - TIME_COST_REF_SPM, 0.0) ** 0.15
+def time_reward(t_s: Array) -> Array:
+    """Eqs. 40 / 48: ``1 - max(t_s - t_0, 0)^0.15`` for unit time cost ``t_s`` [s/m] (an array or a tensor)."""
+    xp = array_namespace(t_s)
+    return 1.0 - xp.maximum(xp.asarray(t_s) - TIME_COST_REF_SPM, 0.0) ** 0.15
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """Outcomes of flights, every array of the same leading shape (``(n,)`` or ``(n, K)``).
+    """Outcomes of flights, every array of the same leading shape (``(n,)`` or ``(n, K)``): numpy arrays, or
+    torch tensors on the engine's device from :meth:`Task.fly_tensors`.
 
     ``reward`` equals the sum of ``terms`` (each term is zero where its branch is not taken).
     """
@@ -155,7 +164,7 @@ class StateBreakdown:
 
 @functools.cache
 def _engine(name: str, scene_xml: Path) -> Engine:
-    return make_engine(name) if name == "fast" else make_engine(name, scene_xml=scene_xml)
+    return make_engine(name, scene_xml=scene_xml)
 
 
 class Task(ABC):
@@ -186,17 +195,41 @@ class Task(ABC):
     def obs_dim(self) -> int:
         return len(self.obs_names)
 
-    @abstractmethod
+    uniforms: int = 0
+    """How many uniforms one state maps (``states_from_uniforms``); 0: the task draws its states itself."""
+
+    def states_from_uniforms(self, u: Array) -> Array:
+        """The states ``(n, obs_dim)`` [SI units] that the rows of uniforms ``u`` ``(n, uniforms)`` map to,
+        on numpy arrays and torch tensors alike (``tasks.xp``)."""
+        raise ValueError(
+            f"{self.id} has no state map: give it `uniforms` and `states_from_uniforms` (or its own "
+            "`sample_states`, which draws on the host only) to draw its states on a torch device."
+        )
+
     def sample_states(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` states ``(n, obs_dim)`` [SI units] from the task's distribution."""
+        return self.states_from_uniforms(rng.random((n, self.uniforms)))
+
+    def sample_states_on(self, generator: torch.Generator, n: int) -> torch.Tensor:
+        """``n`` states as a float64 tensor on ``generator``'s device, from its stream: the same seed on the
+        same device gives the same states; the stream is torch's, not numpy's (other states than
+        ``sample_states`` draws for the same seed)."""
+        import torch
+
+        self.states_from_uniforms(np.zeros((0, self.uniforms)))  # a task without a map says so here
+        u = torch.rand((n, self.uniforms), generator=generator, dtype=torch.float64, device=generator.device)
+        return self.states_from_uniforms(u)
 
     @abstractmethod
-    def planes(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The planes y = c the engine must watch: ``(planes_y (n, P), stops (P,))``."""
+    def planes(self, states: Array) -> tuple[Array, np.ndarray]:
+        """The planes y = c the engine must watch: ``(planes_y (n, P), stops (P,))``; ``planes_y`` on the
+        states' device where they are a tensor."""
 
     @abstractmethod
-    def outcome(self, states: np.ndarray, result: FlightResult, params: FlightParams) -> Outcome:
-        """Events, reward terms and success of flights ``result`` from ``states`` (one row each)."""
+    def outcome(self, states: Array, result: Flights, params: Params) -> Outcome:
+        """Events, reward terms and success of flights ``result`` from ``states`` (one row each): numpy
+        arrays, or tensors for the torch engine's ``fly_tensors`` (the outcome is then tensors on their
+        device, equal to the numpy one to float64 rounding)."""
 
     @abstractmethod
     def reliability_states(self) -> np.ndarray:
@@ -224,10 +257,11 @@ class Task(ABC):
         """A figure of the states to break test successes down by (``docs/results.md``); None: no table."""
         return None
 
-    def fold(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def fold(self, states: Array) -> tuple[Array, Array]:
         """The states with those of one side mirrored onto the other in the plane x = 0, and which were
         mirrored, for a task whose state distribution, rules and reward are symmetric under that mirror
-        (a mirrored state with the mirrored kick, ``mirror_actions``, scores the same, flight for flight)."""
+        (a mirrored state with the mirrored kick, ``mirror_actions``, scores the same, flight for flight).
+        Numpy arrays or tensors (on their device)."""
         raise ValueError(f"{self.id} has no mirror fold in this suite; train it with mirror = false.")
 
     def act_folded(self, act: Callable[[np.ndarray], np.ndarray], states: np.ndarray) -> np.ndarray:
@@ -235,6 +269,10 @@ class Task(ABC):
         side of the fold acting on both."""
         folded, mirrored = self.fold(states)
         return mirror_actions(act(folded.astype(np.float32)), mirrored)
+
+    def own_copy(self, states: Array) -> Array:
+        """A copy of ``states`` to change: checked float64 numpy (``check_states``), or a tensor's clone."""
+        return states.clone() if is_tensor(states) else self.check_states(states).copy()
 
     def check_states(self, states: np.ndarray) -> np.ndarray:
         """``states`` as float64 ``(n, obs_dim)``, or a ``ValueError`` saying what is wrong."""
@@ -289,3 +327,29 @@ class Task(ABC):
             record=record,
         )
         return self.outcome(s_rep, result, params).reshape(n, repeats), result
+
+    def fly_tensors(
+        self,
+        states: torch.Tensor,
+        actions: torch.Tensor,
+        generator: torch.Generator,
+        engine: TorchEngine,
+        repeats: int = 1,
+    ) -> Outcome:
+        """:meth:`fly` on tensors of ``engine``'s device, all on it: states ``(n, obs_dim)`` and actions
+        ``(n, 6)`` (float64), parameters drawn from ``generator`` (torch's stream). Returns the outcome
+        as tensors of shape ``(n, repeats)``."""
+        if repeats < 1:
+            raise ValueError(f"repeats={repeats} must be >= 1.")
+        if states.ndim != 2 or states.shape[1] != self.obs_dim or actions.shape != (states.shape[0], 6):
+            raise ValueError(
+                f"{self.id} takes states (n, {self.obs_dim}) and actions (n, 6); got {tuple(states.shape)} "
+                f"and {tuple(actions.shape)}."
+            )
+        n = states.shape[0]
+        s_rep = states.repeat_interleave(repeats, dim=0)
+        vel, spin = (k.repeat_interleave(repeats, dim=0) for k in action_to_kick(actions))
+        params = engine.sample_params(generator, n * repeats)
+        planes_y, stops = self.planes(s_rep)
+        flights = engine.fly_tensors(s_rep[:, 0:3], vel, spin, params.packed(), planes_y, [bool(s) for s in stops])
+        return self.outcome(s_rep, flights, params).reshape(n, repeats)
