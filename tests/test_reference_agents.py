@@ -23,7 +23,11 @@ def test_every_algorithm_has_an_agent_per_task():
     assert names == {f"{a}_{t}" for a in ("irrl", "ddpg", "ppo", "td3", "sac") for t in TASKS}
 
 
-@pytest.mark.parametrize("path", TRAINED, ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "path",
+    [pytest.param(p, marks=() if p.stem.startswith("irrl_") else pytest.mark.slow) for p in TRAINED],
+    ids=lambda p: p.stem,
+)
 def test_trained_agent_follows_the_contract_on_its_task_only(path):
     algorithm, task = path.stem.split("_")
     assert "OK" in validate_agent(path, task, timing_s=0.05)

@@ -63,7 +63,9 @@ def test_ball_moves_in_the_image():
     assert spread.max() > 40
 
 
-@pytest.mark.parametrize("suffix", [".mp4", ".gif", ".png"])
+@pytest.mark.parametrize(
+    "suffix", [pytest.param(".mp4", marks=pytest.mark.slow), pytest.param(".gif", marks=pytest.mark.slow), ".png"]
+)
 def test_render_cli_writes_files_that_read_back(tmp_path, suffix):
     out = tmp_path / f"kick{suffix}"
     assert (
@@ -91,6 +93,7 @@ def test_render_cli_writes_files_that_read_back(tmp_path, suffix):
         assert data.shape[0] > 20
 
 
+@pytest.mark.slow
 def test_montage_tiles_several_kicks(tmp_path):
     frames = render_kicks(get_task("chip"), Chipper(), "chipper", seed=0, n_states=4, width=320, height=240)
     assert frames[0].shape == (240, 320, 3)

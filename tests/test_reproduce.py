@@ -40,6 +40,7 @@ def test_report_replaces_only_its_block(tmp_path):
     assert doc.read_text() == f"# Results\n\nhand-written\n\n{BEGIN}\nnew\n{END}\n\n## Discussion\nkept\n"
 
 
+@pytest.mark.slow
 def test_two_run_reproduction_resumes_and_reports(tmp_path, capsys):
     """``reproduce`` end to end on two runs: one trained, then the same folder given a second seed trains only
     that (the first kept), evaluates both and reports them; a second reproduction there is refused while one
