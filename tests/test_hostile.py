@@ -795,7 +795,7 @@ def test_allocating_past_the_memory_limit_is_one_clean_error(tmp_path, capfd):
 
 
 TREE_MEMORY = r"""
-import math, resource, select
+import math, resource, select, time
 
 
 class Agent:
@@ -828,10 +828,13 @@ class Agent:
             if not data:
                 break
             got += len(data)
+        # the OOM killer may take a child that has already reported: count those still alive, together
+        time.sleep(1.0)
+        alive = [pid for pid in pids if os.waitpid(pid, os.WNOHANG) == (0, 0)]
         os.close(release_w)
-        for pid in pids:
+        for pid in alive:
             os.waitpid(pid, 0)
-        raise RuntimeError(f"TREE {got * EACH_MB} MB")
+        raise RuntimeError(f"TREE {min(got, len(alive)) * EACH_MB} MB")
 """
 
 
