@@ -151,7 +151,7 @@ def test_random_and_irrl_reach_the_leaderboard(service, keys, expected_re, tmp_p
             assert ">irrl-ref<" in page and ">rand<" in page
             assert f"{100 * expected_re['irrl_pass']:.1f} [" in page
         assert ">rand<" not in client.get("/tasks/chip").text
-        assert client.get("/tasks/shot").status_code == 404
+        assert client.get("/tasks/volley").status_code == 404  # no such task
     with db_sessions(service)() as session:
         assert session.scalar(select(func.count()).select_from(Entry).where(Entry.job_id == job["id"])) == 1
         assert session.scalar(select(User.token_hash).where(User.name == "alice")) != token  # only the hash
