@@ -39,6 +39,7 @@ from football_bench.tasks.goal import (
     GOAL_HEIGHT_M,
     goal_plane_view,
     in_frame,
+    outside_frame_reward,
 )
 from football_bench.tasks.xp import Array, Flights, Params, array_namespace
 
@@ -153,14 +154,11 @@ def curl_law(obs: np.ndarray) -> np.ndarray:
 def goal_accuracy_reward(end: Array) -> Array:
     """Eq. 47, r23a, at the goal-plane crossing: wide first, then over the bar, else in the frame."""
     xp = array_namespace(end)
-    dx = abs(end[:, 0] - GOAL_CENTRE_M[0])
-    dz = end[:, 2] - GOAL_CENTRE_M[2]
+    wide = abs(end[:, 0] - GOAL_CENTRE_M[0]) > GOAL_HALF_WIDTH_M
+    over = end[:, 2] - GOAL_CENTRE_M[2] > GOAL_HEIGHT_M / 2.0
+    inside = ~wide & ~over
     d = xp.linalg.norm(end - xp.asarray(GOAL_CENTRE_M), axis=1)
-    return xp.select(
-        [dx > GOAL_HALF_WIDTH_M, dz > GOAL_HEIGHT_M / 2.0],
-        [-0.068 * dx + 0.75, -0.14 * dz + 1.1708],
-        -0.26 * d + 3.0,
-    )
+    return xp.where(inside, -0.26 * d + 3.0, outside_frame_reward(end))
 
 
 class ChipTask(Task):

@@ -22,7 +22,7 @@ from football_bench.physics import Event
 from football_bench.physics import constants as C
 from football_bench.tasks.action import cap_speed
 from football_bench.tasks.base import EndView, KickLaw, Outcome, Outline, Pose, Task, TaskEvent, spinless
-from football_bench.tasks.goal import GOAL_CENTRE_M, GOAL_FRAME, GOAL_HALF_WIDTH_M, goal_plane_view, in_frame
+from football_bench.tasks.goal import GOAL_CENTRE_M, GOAL_FRAME, goal_plane_view, in_frame, outside_frame_reward
 from football_bench.tasks.xp import Array, Flights, Params, array_namespace
 
 KEEPER_BODY = "keeper/keeper"
@@ -93,13 +93,6 @@ def shot_kicks(obs: np.ndarray) -> np.ndarray:
     from the keeper: the heuristic kick law."""
     x_t = np.where(obs[:, 3] >= 0.0, -HEURISTIC_TARGET_X_M, HEURISTIC_TARGET_X_M)
     return through_goal_line(obs[:, 0:2], x_t, HEURISTIC_TARGET_Z_M, HEURISTIC_SPEED_MPS)
-
-
-def off_target_reward(end: Array) -> Array:
-    """Eq. 47's outer branches at a goal-plane crossing outside the frame: wide first, then over the bar."""
-    xp = array_namespace(end)
-    dx = xp.abs(end[:, 0] - GOAL_CENTRE_M[0])
-    return xp.where(dx > GOAL_HALF_WIDTH_M, -0.068 * dx + 0.75, -0.14 * (end[:, 2] - GOAL_CENTRE_M[2]) + 1.1708)
 
 
 class ShotTask(Task):
@@ -188,7 +181,7 @@ class ShotTask(Task):
         margin = xp.where(at_goal, keeper_margin(end[:, 0], end[:, 2], t_f, x_k), xp.inf)
         terms = {
             "miss": xp.where(at_goal, 0.0, -2.0 * delta),
-            "off_target": xp.where(at_goal & ~on_target, off_target_reward(end), 0.0),
+            "off_target": xp.where(at_goal & ~on_target, outside_frame_reward(end), 0.0),
             "on_target": xp.where(on_target, 1.5 + 0.5 * xp.tanh(margin / SAVE_SOFTNESS_M), 0.0),
         }
         return Outcome(
