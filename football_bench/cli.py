@@ -10,9 +10,11 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from football_bench.aero_validation import add_validate_physics_parser
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.algorithms.run_agent import agent_file
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
+from football_bench.physics.aero import AERO_NAMES, DEFAULT_AERO
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
 from football_bench.tasks import TASKS
 from football_bench.version import __version__
@@ -63,6 +65,7 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
             task,
             seed=seed,
             engine=getattr(args, "engine", "fast"),
+            aero=getattr(args, "aero", DEFAULT_AERO),
             batch=args.batch,
             limits=limits_from_args(args),
             isolation=args.isolation,
@@ -283,11 +286,19 @@ def build_parser() -> argparse.ArgumentParser:
     add_agent_process_options(validate)
     validate.set_defaults(run=_validate)
 
+    add_validate_physics_parser(sub)
+
     ev = sub.add_parser("evaluate", help="evaluate an agent file under SPEC §7 (Re, t_a, R_r, R_r@50)")
     ev.add_argument("agent", type=Path, help="a Python file that defines `class Agent` (or a run's policy.pt)")
     ev.add_argument("--task", choices=[*tasks, "all"], default="all")
     ev.add_argument("--out", type=Path, help="result JSON to write (with --task all: OUT.<task>.json for each task)")
     ev.add_argument("--engine", choices=["fast", "mujoco"], default="fast", help="simulator engine (default fast)")
+    ev.add_argument(
+        "--aero",
+        choices=AERO_NAMES,
+        default=DEFAULT_AERO,
+        help=f"aerodynamic model to score under (default {DEFAULT_AERO}, the official one; docs/physics.md)",
+    )
     ev.add_argument("--hidden", action="store_true", help="evaluate on the hidden seed (verified runs)")
     ev.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
     ev.add_argument("--batch", type=int, default=1000, help="observations per `act` call (default 1000)")

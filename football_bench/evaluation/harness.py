@@ -28,7 +28,7 @@ from football_bench.evaluation.protocol import (
 )
 from football_bench.evaluation.results import SCHEMA_NAME, SCHEMA_VERSION, seal
 from football_bench.evaluation.stats import wilson_interval
-from football_bench.physics import Engine
+from football_bench.physics import AERO_NAMES, DEFAULT_AERO, Engine
 from football_bench.tasks import Task, TaskEvent, get_task
 from football_bench.version import BENCHMARK_VERSION
 
@@ -113,7 +113,18 @@ def metrics_from_outcomes(per_state: dict[str, Any], n_flights: int, labels: lis
         "events": {e.name.lower(): int(np.sum(events == e.name.lower())) for e in TaskEvent},
         "R_r": {"labels": labels, **rate_summary(rel_rates)},
         "R_r50": rate_summary(r50_rates),
+        **_other_aero_metrics(per_state),
     }
+
+
+def _other_aero_metrics(per_state: dict[str, Any]) -> dict[str, Any]:
+    """``Re_other_aero``: Re of the same test actions flown under each other aerodynamic model, with the mean
+    and worst of them (absent from results made before the models existed)."""
+    other = per_state["test"].get("success_other_aero")
+    if not other:
+        return {}
+    re = {name: float(np.mean(np.asarray(s, dtype=bool))) for name, s in other.items()}
+    return {"Re_other_aero": {"models": re, "mean": float(np.mean(list(re.values()))), "worst": min(re.values())}}
 
 
 def rate_summary(rates: np.ndarray) -> dict[str, Any]:
@@ -127,6 +138,7 @@ def evaluate(
     *,
     seed: Seed = PUBLIC,
     engine: Engine | str = "fast",
+    aero: str = DEFAULT_AERO,
     agent_name: str | None = None,
     agent_file: str | Path | None = None,
     agent_sha256: str | None = None,
@@ -143,12 +155,14 @@ def evaluate(
     ``isolation`` records where the agent ran: an object of this process is ``"none"`` (never
     accepted as verified); :func:`football_bench.evaluation.sandbox.evaluate_file` runs agent
     files in their own process. ``on_progress`` receives the fraction done (0 to 1). On a hidden
-    seed the result holds aggregates only, no per-state outcomes.
+    seed the result holds aggregates only, no per-state outcomes. ``aero`` picks the aerodynamic model the
+    agent is scored under (the official results: the default, the paper's); the test actions are flown under
+    every other model too, on the same flight parameters (``Re_other_aero``: robustness to the ball model).
     """
     if isolation not in ISOLATION_LEVELS:
         raise ValueError(f"isolation must be one of {ISOLATION_LEVELS}, not {isolation!r}.")
     task = get_task(task) if isinstance(task, str) else task
-    sim = task.engine(engine)
+    sim = task.engine(engine, aero)
     where = where or agent_name or type(agent).__name__
     streams = seed.streams(task)
     start = time.perf_counter()
@@ -180,6 +194,16 @@ def evaluate(
     test, _ = task.fly(test_states, test_actions, streams["test_flights"], engine=sim)
     rel, _ = task.fly(rel_states, rel_actions, streams["reliability_flights"], N_RELIABILITY_FLIGHTS, engine=sim)
     r50, _ = task.fly(r50_states, r50_actions, streams["r50_flights"], N_RELIABILITY_FLIGHTS, engine=sim)
+    success_other = {
+        other: task.fly(
+            test_states, test_actions, seed.streams(task)["test_flights"], engine=task.engine(sim.name, other)
+        )[0]
+        .success[:, 0]
+        .astype(int)
+        .tolist()
+        for other in AERO_NAMES
+        if other != sim.aero
+    }
     success, t_s = test.success[:, 0], test.t_s_spm[:, 0]
     events = test.event_names()[:, 0]
     per_state = {
@@ -188,6 +212,7 @@ def evaluate(
             "reward": test.reward[:, 0].tolist(),
             "t_s": t_s.tolist(),
             "event": events.tolist(),
+            "success_other_aero": success_other,
         },
         "reliability": {
             "states": rel_states.tolist(),
@@ -210,7 +235,7 @@ def evaluate(
             "value": seed.value if seed.kind == "public" else None,
             "fingerprint": seed.fingerprint,
         },
-        "engine": {"name": sim.name, "timestep_s": sim.timestep_s},
+        "engine": {"name": sim.name, "timestep_s": sim.timestep_s, "aero": sim.aero},
         "protocol": {"n_test": N_TEST, "n_reliability_flights": N_RELIABILITY_FLIGHTS, "n_r50_states": N_R50_STATES},
         "isolation": isolation,
         "agent": {

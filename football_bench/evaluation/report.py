@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from football_bench.evaluation.stats import PairedComparison
+from football_bench.physics import DEFAULT_AERO
 from football_bench.tasks import get_task
 
 NO_PAPER = "the paper has no figures for this task"
@@ -28,7 +29,8 @@ def format_result(doc: dict[str, Any]) -> str:
         f"public seed {seed['value']}" if seed["kind"] == "public" else f"hidden seed {seed['fingerprint'][:12]}"
     )
     lines = [
-        f"{task} — agent {doc['agent']['name']} — {seed_text} — {doc['engine']['name']} engine "
+        f"{task} — agent {doc['agent']['name']} — {seed_text} — {doc['engine']['name']} engine, "
+        f"{doc['engine'].get('aero', DEFAULT_AERO)} aerodynamics "
         f"— agent isolation: {doc.get('isolation', 'unrecorded')} — {doc['run']['wall_time_s']:.2f} s",
         "",
         f"{'metric':<26}{'this agent':>22}" + "".join(f"{name:>11}" for name in paper),
@@ -41,6 +43,7 @@ def format_result(doc: dict[str, Any]) -> str:
         f"{'mean reward':<26}{m['mean_reward']:>22.4f}",
         f"{'R_r worst state':<26}{_pct(m['R_r']['worst']):>22}",
         f"{'R_r@50 mean / worst':<26}{_pct(m['R_r50']['mean']) + ' / ' + _pct(m['R_r50']['worst']):>22}",
+        *_other_aero_lines(m),
         "",
         "reliability states (200 flights each): "
         + ", ".join(f"{label} {_pct(r)}" for label, r in zip(m["R_r"]["labels"], m["R_r"]["rates"], strict=True)),
@@ -49,6 +52,16 @@ def format_result(doc: dict[str, Any]) -> str:
         + ("Paper columns: the paper's reported figures (SPEC §7)." if paper else f"No paper columns: {NO_PAPER}."),
     ]
     return "\n".join(lines)
+
+
+def _other_aero_lines(m: dict[str, Any]) -> list[str]:
+    """The row "Re under the other models" (mean / worst) and each model's Re, where the result has them."""
+    other = m.get("Re_other_aero")
+    if other is None:
+        return []
+    models = ", ".join(f"{name} {_pct(re)}" for name, re in other["models"].items())
+    mean_worst = _pct(other["mean"]) + " / " + _pct(other["worst"])
+    return [f"{'Re, other models mean / worst':<26}{mean_worst:>22}  ({models})"]
 
 
 def format_comparison(a: dict[str, Any], b: dict[str, Any], cmp: PairedComparison) -> str:

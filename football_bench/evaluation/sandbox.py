@@ -41,6 +41,7 @@ from football_bench.evaluation.harness import Result, evaluate
 from football_bench.evaluation.limits import Limits
 from football_bench.evaluation.protocol import HIDDEN_SEED_FILE_ENV, PUBLIC, Seed
 from football_bench.evaluation.signing import key_path_for
+from football_bench.physics.aero import DEFAULT_AERO
 from football_bench.tasks import Task, get_task
 
 ISOLATIONS = ("sandbox", "process")
@@ -465,6 +466,7 @@ def evaluate_file(
     *,
     seed: Seed = PUBLIC,
     engine: str = "fast",
+    aero: str = DEFAULT_AERO,
     batch: int = 1000,
     limits: Limits | None = None,
     isolation: str = "auto",
@@ -488,6 +490,7 @@ def evaluate_file(
             task,
             seed=seed,
             engine=engine,
+            aero=aero,
             agent_name=agent.name,
             agent_file=path if source is None else source,
             agent_sha256=sha256,

@@ -27,7 +27,16 @@ def _kernel_cache_dir() -> Path:
 
 numba.config.CACHE_DIR = str(_kernel_cache_dir())
 
-from football_bench.physics.aero import aero_force, drag_coefficient, lift_coefficient, spin_parameter  # noqa: E402
+from football_bench.physics.aero import (  # noqa: E402
+    AERO_MODELS,
+    AERO_NAMES,
+    DEFAULT_AERO,
+    AeroModel,
+    aero_force,
+    drag_coefficient,
+    lift_coefficient,
+    spin_parameter,
+)
 from football_bench.physics.events import Event  # noqa: E402
 from football_bench.physics.fast import FastEngine  # noqa: E402
 from football_bench.physics.flight import DEFAULT_TIMESTEP_S, Engine, FlightResult, Kicks, sample_kick_mix  # noqa: E402
@@ -55,7 +64,8 @@ ENGINES: dict[str, Callable[[], type[Engine]]] = {
 def make_engine(name: str = "fast", scene_xml: Path | None = None, **kwargs: object) -> Engine:
     """An engine by name: ``"fast"`` (compiled, for training), ``"mujoco"`` (the scene simulator)
     or ``"torch"`` (batched tensors on any device: ``device=``, ``dtype=``). ``scene_xml`` goes to
-    an engine that flies in a scene (``Engine.in_scene``); the others need none and ignore it."""
+    an engine that flies in a scene (``Engine.in_scene``); the others need none and ignore it. ``aero=`` picks
+    the aerodynamic model (:data:`AERO_MODELS`; default ``"pan2022"``, the paper's)."""
     if name not in ENGINES:
         raise ValueError(f"unknown engine {name!r}; choose one of {sorted(ENGINES)}.")
     cls = ENGINES[name]()
@@ -65,8 +75,12 @@ def make_engine(name: str = "fast", scene_xml: Path | None = None, **kwargs: obj
 
 
 __all__ = [
+    "AERO_MODELS",
+    "AERO_NAMES",
+    "DEFAULT_AERO",
     "DEFAULT_TIMESTEP_S",
     "ENGINES",
+    "AeroModel",
     "Engine",
     "Event",
     "FastEngine",

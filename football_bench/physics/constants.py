@@ -52,3 +52,23 @@ NOMINAL_AIR_DENSITY_KGPM3: float = 1.1025
 NOMINAL_MASS_KG: float = 0.435
 NOMINAL_RADIUS_M: float = 0.1098
 """Midpoints of Table 3: the ball of the scene files and of deterministic flights."""
+
+AIR_KINEMATIC_VISCOSITY_M2PS: float = 1.5e-5
+"""nu of air [m^2/s], for the Reynolds number Re = 2 r v / nu of the kl2018 lift law's reference point."""
+
+KL2018_LIFT_ALPHA: float = 1.15
+KL2018_LIFT_BETA: float = 0.83
+"""C_L^fit = alpha Sp^beta (Kiratidis & Leinweber 2018, eq. 8), fitted to Teamgeist lift data."""
+KL2018_REF_REYNOLDS: float = 333793.0
+KL2018_REF_SPIN_PARAMETER: float = 0.19
+"""The reference point (Re, Sp) of their eq. 9, at which its drag-based factor is 1."""
+
+GOFF2010_CD_LOW: float = 0.155
+GOFF2010_CD_STEP: float = 0.346
+GOFF2010_CD_SPEED_MPS: float = 12.19
+GOFF2010_CD_WIDTH_MPS: float = 1.309
+"""No-spin Teamgeist drag of Goff & Carre 2010: C_D = low + step / (1 + exp((v - speed) / width))."""
+GOFF2010_SPIN_CD_SCALE: float = 0.4127
+GOFF2010_SPIN_CD_EXPONENT: float = 0.3056
+GOFF2010_SPIN_CD_MIN_SP: float = 0.05
+"""Spinning-ball drag of Goff & Carre 2010: C_D = scale Sp^exponent where Sp > min_sp and v > speed."""

@@ -23,9 +23,9 @@ _TIMEOUT = int(Event.TIMEOUT)
 
 
 @nb.njit(cache=True, inline="always")
-def _deriv(x: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    """d/dt of the state (position, velocity, spin) under eqs. 21-26."""
-    fx, fy, fz = aero_force_scalar(x[3], x[4], x[5], x[6], x[7], x[8], p)
+def _deriv(x: np.ndarray, p: np.ndarray, aero: int, out: np.ndarray) -> None:
+    """d/dt of the state (position, velocity, spin) under eqs. 21-26 with aerodynamic model ``aero``."""
+    fx, fy, fz = aero_force_scalar(x[3], x[4], x[5], x[6], x[7], x[8], p, aero)
     m = p[P_MASS]
     out[0], out[1], out[2] = x[3], x[4], x[5]
     out[3], out[4], out[5] = fx / m, fy / m, fz / m - _G
@@ -33,19 +33,19 @@ def _deriv(x: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
 
 
 @nb.njit(cache=True)
-def _rk4(x: np.ndarray, p: np.ndarray, h: float, out: np.ndarray, work: np.ndarray) -> None:
+def _rk4(x: np.ndarray, p: np.ndarray, aero: int, h: float, out: np.ndarray, work: np.ndarray) -> None:
     """One classical RK4 step of length ``h`` from ``x`` into ``out``; ``work`` is (5, 9) scratch."""
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
-    _deriv(x, p, k1)
+    _deriv(x, p, aero, k1)
     for j in range(9):
         xs[j] = x[j] + 0.5 * h * k1[j]
-    _deriv(xs, p, k2)
+    _deriv(xs, p, aero, k2)
     for j in range(9):
         xs[j] = x[j] + 0.5 * h * k2[j]
-    _deriv(xs, p, k3)
+    _deriv(xs, p, aero, k3)
     for j in range(9):
         xs[j] = x[j] + h * k3[j]
-    _deriv(xs, p, k4)
+    _deriv(xs, p, aero, k4)
     for j in range(9):
         out[j] = x[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
@@ -54,6 +54,7 @@ def _rk4(x: np.ndarray, p: np.ndarray, h: float, out: np.ndarray, work: np.ndarr
 def _fly_one(
     x: np.ndarray,
     p: np.ndarray,
+    aero: int,
     h: float,
     max_steps: int,
     ceiling: float,
@@ -76,7 +77,7 @@ def _fly_one(
         while done_ticks < TICKS_PER_STEP:
             ticks = min(ticks, TICKS_PER_STEP - done_ticks)
             hs = h * ticks / TICKS_PER_STEP
-            _rk4(x, p, hs, x1, work)
+            _rk4(x, p, aero, hs, x1, work)
             if ticks > 1 and swings(w0x, w0y, w0z, x[3], x[4], x[5], x1[3], x1[4], x1[5]):
                 ticks //= 2
                 continue
@@ -104,6 +105,7 @@ def _fly_one(
 def _fly_all(
     state0: np.ndarray,
     packed: np.ndarray,
+    aero: int,
     h: float,
     max_steps: int,
     ceiling: float,
@@ -121,7 +123,7 @@ def _fly_all(
     for i in nb.prange(state0.shape[0]):
         x = state0[i].copy()
         ev, pl, tf, length = _fly_one(
-            x, packed[i], h, max_steps, ceiling, planes[i], stops, cross_t[i], cross_p[i], end_x[i], tracks[i]
+            x, packed[i], aero, h, max_steps, ceiling, planes[i], stops, cross_t[i], cross_p[i], end_x[i], tracks[i]
         )
         event[i], plane[i], t_f[i], lengths[i] = ev, pl, tf, length
 
@@ -140,6 +142,7 @@ class FastEngine(Engine):
         _fly_all(
             state0,
             kicks.params.packed(),
+            self.aero_code,
             self.timestep_s,
             self.max_steps,
             self.ceiling_m,

@@ -10,6 +10,7 @@ from typing import ClassVar
 import numpy as np
 
 from football_bench.physics import constants as C
+from football_bench.physics.aero import DEFAULT_AERO, aero_code
 from football_bench.physics.params import FlightParams
 from football_bench.physics.validate import as_vectors
 
@@ -120,18 +121,24 @@ def empty_result(n: int, n_planes: int) -> FlightResult:
 
 
 class Engine(ABC):
-    """Flies batches of kicks under the paper's model; subclasses differ in how they integrate."""
+    """Flies batches of kicks under the paper's model (or another aerodynamic model, ``aero``); subclasses
+    differ in how they integrate."""
 
     name: str
     in_scene: ClassVar[bool] = False
     """Whether the engine flies in an MJCF scene (and so takes ``scene_xml=``)."""
 
-    def __init__(self, timestep_s: float = DEFAULT_TIMESTEP_S, ceiling_m: float = C.CEILING_Z_M) -> None:
+    def __init__(
+        self, timestep_s: float = DEFAULT_TIMESTEP_S, ceiling_m: float = C.CEILING_Z_M, aero: str = DEFAULT_AERO
+    ) -> None:
         if not (np.isfinite(timestep_s) and 0 < timestep_s <= 0.1):
             raise ValueError(f"timestep_s={timestep_s} must be in (0, 0.1] s.")
         self.timestep_s = float(timestep_s)
         self.ceiling_m = float(ceiling_m)
         self.max_steps = int(np.ceil(C.FLIGHT_TIME_CAP_S / self.timestep_s - 1e-9))
+        self.aero_code = aero_code(aero)
+        self.aero = aero
+        """The aerodynamic model flown (a name of :data:`~football_bench.physics.aero.AERO_MODELS`)."""
 
     def fly(
         self,

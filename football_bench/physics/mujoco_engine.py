@@ -30,7 +30,7 @@ import numpy as np
 
 from football_bench import constants as K
 from football_bench.physics import constants as C
-from football_bench.physics.aero import aero_force_scalar
+from football_bench.physics.aero import DEFAULT_AERO, aero_force_scalar
 from football_bench.physics.events import NO_EVENT, Event, end_state, scan_step
 from football_bench.physics.flight import DEFAULT_TIMESTEP_S, Engine, FlightResult, Kicks, empty_result
 from football_bench.physics.params import P_MASS, P_RADIUS, FlightParams
@@ -47,6 +47,7 @@ def _apply_aero(
     packed: np.ndarray,
     inertia: np.ndarray,
     eta: float,
+    aero: int,
 ) -> None:
     """Add the aerodynamic force (world frame) and spin-decay torque (body frame) to ``qfrc``."""
     for i in range(dofadr.shape[0]):
@@ -56,7 +57,7 @@ def _apply_aero(
         wx = r[0] * wbx + r[1] * wby + r[2] * wbz
         wy = r[3] * wbx + r[4] * wby + r[5] * wbz
         wz = r[6] * wbx + r[7] * wby + r[8] * wbz
-        fx, fy, fz = aero_force_scalar(qvel[a], qvel[a + 1], qvel[a + 2], wx, wy, wz, packed[i])
+        fx, fy, fz = aero_force_scalar(qvel[a], qvel[a + 1], qvel[a + 2], wx, wy, wz, packed[i], aero)
         qfrc[a] += fx
         qfrc[a + 1] += fy
         qfrc[a + 2] += fz
@@ -191,8 +192,9 @@ class MujocoEngine(Engine):
         *,
         scene_xml: Path = K.SCENE_FLIGHT_XML,
         batch_size: int = 128,
+        aero: str = DEFAULT_AERO,
     ) -> None:
-        super().__init__(timestep_s, ceiling_m)
+        super().__init__(timestep_s, ceiling_m, aero)
         if batch_size < 1:
             raise ValueError(f"batch_size={batch_size} must be >= 1.")
         self.batch_size = batch_size
@@ -217,6 +219,7 @@ class MujocoEngine(Engine):
             self._packed,
             self._inertia,
             C.SPIN_DECAY_PER_S,
+            self.aero_code,
         )
 
     def _advance(

@@ -31,7 +31,19 @@ import torch
 from torch import Tensor
 
 from football_bench.physics import constants as C
-from football_bench.physics.aero import area_factor, drag_coefficient_speed_part_law, drag_gain, lift_gain
+from football_bench.physics.aero import (
+    DEFAULT_AERO,
+    GOFF2010,
+    KL2018,
+    PAN2022,
+    area_factor,
+    drag_coefficient_speed_part_law,
+    drag_gain,
+    fitted_lift_coefficient,
+    goff2010_drag_coefficient_law,
+    kl2018_lift_coefficient_law,
+    lift_gain,
+)
 from football_bench.physics.events import BISECTIONS, NO_CROSSING, Event, hermite, hermite_rate
 from football_bench.physics.flight import DEFAULT_TIMESTEP_S, Engine, FlightResult, Kicks
 from football_bench.physics.params import N_PACKED, P_DRAG, P_MASS, P_RADIUS, P_RHO
@@ -41,6 +53,8 @@ _G = C.GRAVITY_MPS2
 _ETA = C.SPIN_DECAY_PER_S
 _COS_SWING = math.cos(SWING_RAD)
 _cd_speed_part = drag_coefficient_speed_part_law(torch.exp)
+_kl2018_cl = kl2018_lift_coefficient_law(_cd_speed_part, fitted_lift_coefficient, torch.where)
+_goff2010_cd = goff2010_drag_coefficient_law(torch.exp, torch.where)
 _hermite, _hermite_rate = hermite.py_func, hermite_rate.py_func  # plain arithmetic: works on tensors
 DTYPES: dict[str, torch.dtype] = {"float64": torch.float64, "float32": torch.float32}
 
@@ -88,25 +102,43 @@ def _cross(a: Tensor, b: Tensor) -> Tensor:
     return torch.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
-def derivative(x: Tensor, p: Tensor) -> Tensor:
-    """d/dt of states ``x`` ``(9, n)`` under eqs. 21-26, for packed parameters ``p`` ``(N_PACKED, n)``."""
+def _gains(k: Tensor, speed: Tensor, spin: Tensor, cross: Tensor, p: Tensor, aero: int) -> tuple[Tensor, Tensor]:
+    """The drag and lift gains of :func:`~football_bench.physics.aero.aero_force_scalar` under model ``aero``
+    (the lift gain only where ``|v| > 0`` and ``|w x v| > 0``)."""
+    sp = p[P_RADIUS] * spin / speed
+    if aero == GOFF2010:
+        drag = -k * _goff2010_cd(speed, torch.where(speed > 0, sp, 0.0)) * speed
+    else:
+        drag = drag_gain(k, speed, spin, _cd_speed_part(speed, p), p)
+    if aero == PAN2022:
+        lift = lift_gain(k, speed, spin, cross, p)
+    else:
+        cl = _kl2018_cl(speed, sp, p) if aero == KL2018 else fitted_lift_coefficient(sp)
+        lift = k * speed * speed * cl / cross
+    return drag, lift
+
+
+def derivative(x: Tensor, p: Tensor, aero: int = PAN2022) -> Tensor:
+    """d/dt of states ``x`` ``(9, n)`` under eqs. 21-26 and aerodynamic model ``aero`` (a code), for packed
+    parameters ``p`` ``(N_PACKED, n)``."""
     v, w = x[3:6], x[6:9]
     speed, spin = _norm(v), _norm(w)
     c = _cross(w, v)
     cross = _norm(c)
     k = area_factor(p)
-    lift = torch.where((cross > 0) & (speed > 0), lift_gain(k, speed, spin, cross, p), 0.0)
-    acc = (drag_gain(k, speed, spin, _cd_speed_part(speed, p), p) * v + lift * c) / p[P_MASS]
+    drag, lift_gain_ = _gains(k, speed, spin, cross, p, aero)
+    lift = torch.where((cross > 0) & (speed > 0), lift_gain_, 0.0)
+    acc = (drag * v + lift * c) / p[P_MASS]
     acc[2] -= _G
     return torch.cat([v, acc, -_ETA * w])
 
 
-def rk4_step(x: Tensor, p: Tensor, h_s: Tensor) -> Tensor:
+def rk4_step(x: Tensor, p: Tensor, h_s: Tensor, aero: int = PAN2022) -> Tensor:
     """One classical RK4 step of per-flight length ``h_s`` ``(n,)`` [s] from states ``x`` ``(9, n)``."""
-    k1 = derivative(x, p)
-    k2 = derivative(x + 0.5 * h_s * k1, p)
-    k3 = derivative(x + 0.5 * h_s * k2, p)
-    k4 = derivative(x + h_s * k3, p)
+    k1 = derivative(x, p, aero)
+    k2 = derivative(x + 0.5 * h_s * k1, p, aero)
+    k3 = derivative(x + 0.5 * h_s * k2, p, aero)
+    k4 = derivative(x + h_s * k3, p, aero)
     return x + h_s / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
@@ -117,9 +149,9 @@ def swings(omega0: Tensor, vel_a: Tensor, vel_b: Tensor) -> Tensor:
     return torch.where((n1 == 0) | (n2 == 0), n1 != n2, _dot(c1, c2) < _COS_SWING * torch.sqrt(n1 * n2))
 
 
-def trial_step(x: Tensor, p: Tensor, omega0: Tensor, h_s: Tensor) -> tuple[Tensor, Tensor]:
+def trial_step(x: Tensor, p: Tensor, omega0: Tensor, h_s: Tensor, aero: int = PAN2022) -> tuple[Tensor, Tensor]:
     """A sub-step tried from ``x``: the RK4 state after it and whether its lift direction swings."""
-    x1 = rk4_step(x, p, h_s)
+    x1 = rk4_step(x, p, h_s, aero)
     return x1, swings(omega0, x[3:6], x1[3:6])
 
 
@@ -282,8 +314,9 @@ class TorchEngine(Engine):
         device: str | torch.device = "cpu",
         dtype: torch.dtype | str = torch.float64,
         compile: bool = False,
+        aero: str = DEFAULT_AERO,
     ) -> None:
-        super().__init__(timestep_s, ceiling_m)
+        super().__init__(timestep_s, ceiling_m, aero)
         self.device = torch.device(device)
         if self.device.type == "cuda" and not torch.cuda.is_available():
             raise ValueError(f"device {str(device)!r} asked for, but torch.cuda.is_available() is False here.")
@@ -409,7 +442,7 @@ class TorchEngine(Engine):
             tk = torch.minimum(ticks, TICKS_PER_STEP - done)
             h_s = h * tk.to(dt) / TICKS_PER_STEP
             t0 = step.to(dt) * h + h * done.to(dt) / TICKS_PER_STEP
-            x1, swing = self._trial_step(x, p, omega0, h_s)
+            x1, swing = self._trial_step(x, p, omega0, h_s, self.aero_code)
             reject = alive & (tk > 1) & swing
             accept = alive & ~reject
             hits = (bracket(h_s, *levels.rows(x, x1), level, levels.direction) <= 1) & accept

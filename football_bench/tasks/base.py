@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from football_bench.physics import Engine, FlightParams, FlightResult, make_engine
+from football_bench.physics import DEFAULT_AERO, Engine, FlightParams, FlightResult, make_engine
 from football_bench.tasks.action import action_to_kick, kick_to_action, mirror_actions
 from football_bench.tasks.xp import Array, Flights, Params, array_namespace, is_tensor
 
@@ -163,8 +163,8 @@ class StateBreakdown:
 
 
 @functools.cache
-def _engine(name: str, scene_xml: Path) -> Engine:
-    return make_engine(name, scene_xml=scene_xml)
+def _engine(name: str, scene_xml: Path, aero: str) -> Engine:
+    return make_engine(name, scene_xml=scene_xml, aero=aero)
 
 
 class Task(ABC):
@@ -288,9 +288,10 @@ class Task(ABC):
             raise ValueError(f"{self.id} state[{row}] {self.obs_names[col]} is {arr[row, col]}; states must be finite.")
         return arr
 
-    def engine(self, engine: Engine | str = "fast") -> Engine:
-        """An engine by name (built once per process, on this task's scene for MuJoCo) or as given."""
-        return _engine(engine, self.scene_xml) if isinstance(engine, str) else engine
+    def engine(self, engine: Engine | str = "fast", aero: str = DEFAULT_AERO) -> Engine:
+        """An engine by name flying aerodynamic model ``aero`` (built once per process, on this task's scene
+        for MuJoCo), or as given."""
+        return _engine(engine, self.scene_xml, aero) if isinstance(engine, str) else engine
 
     def fly(
         self,
