@@ -184,7 +184,7 @@ def check_result(doc: dict[str, Any], root: Path | None = None) -> None:
     official = {"n_test": N_TEST, "n_reliability_flights": N_RELIABILITY_FLIGHTS, "n_r50_states": N_R50_STATES}
     if doc["protocol"] != official:
         raise SubmitError(f"protocol {doc['protocol']}, not the official {official}.")
-    if doc["engine"] != OFFICIAL_ENGINE:
+    if {"aero": OFFICIAL_ENGINE["aero"], **doc["engine"]} != OFFICIAL_ENGINE:
         raise SubmitError(f"engine {doc['engine']}, not the official {OFFICIAL_ENGINE}.")
     slug(doc["agent"]["name"])
     seed = doc["seed"]
@@ -347,6 +347,7 @@ def _cells(row: dict[str, Any], text: Callable[[str], str] = str) -> list[str]:
         text(a["name"]),
         text(a["category"]),
         f"{_pct(m['Re'])} [{_pct(lo)}, {_pct(hi)}]",
+        _other_aero(m),
         _pct(m["R_r"]["mean"]),
         _pct(m["R_r"]["worst"]),
         f"{m['t_a']:.4f}",
@@ -355,7 +356,24 @@ def _cells(row: dict[str, Any], text: Callable[[str], str] = str) -> list[str]:
     ]
 
 
-HEADERS = ["rank", "agent", "category", "Re % [95 % CI]", "R_r mean %", "R_r worst %", "t_a [s/m]", "samples", "status"]
+def _other_aero(m: dict[str, Any]) -> str:
+    """Re under the other aerodynamic models, mean / worst (a result made before the models has none)."""
+    other = m.get("Re_other_aero")
+    return "—" if other is None else f"{_pct(other['mean'])} / {_pct(other['worst'])}"
+
+
+HEADERS = [
+    "rank",
+    "agent",
+    "category",
+    "Re % [95 % CI]",
+    "Re under the other models % (mean / worst)",
+    "R_r mean %",
+    "R_r worst %",
+    "t_a [s/m]",
+    "samples",
+    "status",
+]
 
 
 def _tables(root: Path) -> Iterator[tuple[str, bool, list[dict[str, Any]]]]:
@@ -419,6 +437,7 @@ def _sort_values(row: dict[str, Any]) -> list[str]:
         a["name"],
         a["category"],
         repr(m["Re"]),
+        repr(m["Re_other_aero"]["mean"]) if "Re_other_aero" in m else "-1",
         repr(m["R_r"]["mean"]),
         repr(m["R_r"]["worst"]),
         repr(m["t_a"]),

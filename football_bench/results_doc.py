@@ -22,12 +22,14 @@ import numpy as np
 
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.protocol import N_TEST, PUBLIC
+from football_bench.physics import AERO_NAMES, DEFAULT_AERO
 from football_bench.reproduce import BUDGETS, Run, RunRecord, iqm_interval
 from football_bench.tasks import TASKS, get_task
 
 DOC = REPO_ROOT / "docs" / "results.md"
 ENTRIES = REPO_ROOT / "leaderboard" / "entries"
 RUNS = REPO_ROOT / "results" / "reproduce-full" / "runs"
+AERO_RESULTS = REPO_ROOT / "results" / "aero"
 BLOCK = re.compile(r"<!-- table:(?P<name>[\w-]+):begin -->\n.*?<!-- table:(?P=name):end -->", re.S)
 
 AGENTS: list[tuple[str, str, str | None]] = [
@@ -181,15 +183,52 @@ def breakdown(task: str) -> str:
     return "\n".join(lines)
 
 
+AERO_AGENTS: list[tuple[str, str]] = [
+    ("irrl", "IRRL (`agents/irrl_{task}.py`)"),
+    ("td3", "TD3 (`agents/td3_{task}.py`)"),
+    ("planner", "model-based ceiling (`agents/planner.py`)"),
+]
+"""Rows of the cross-model table: the agent's result file ``results/aero/<name>.<task>.json`` and its label."""
+
+
+def aero() -> str:
+    """Each agent's test actions flown under every aerodynamic model (one public-seed evaluation each): Re under
+    the official model, under each other one with the drop from the official, and their mean and worst."""
+    others = [name for name in AERO_NAMES if name != DEFAULT_AERO]
+    lines = [
+        f"| task | agent | Re, {DEFAULT_AERO} (official) [Wilson 95 %] | "
+        + " | ".join(f"Re, {name} (change) [points]" for name in others)
+        + " | other models: mean / worst |",
+        "|---|---|---|" + "---|" * len(others) + "---|",
+    ]
+    for task in TASKS:
+        for name, label in AERO_AGENTS:
+            doc = _json(AERO_RESULTS / f"{name}.{task}.json")
+            if doc is None:
+                continue
+            m = doc["metrics"]
+            other = m["Re_other_aero"]
+            cells = [
+                get_task(task).id,
+                label.format(task=task),
+                _re(m),
+                *(f"{_pct(other['models'][o])} % ({100 * (other['models'][o] - m['Re']):+.1f})" for o in others),
+                f"{_pct(other['mean'])} / {_pct(other['worst'])} %",
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def tables() -> dict[str, Callable[[], str]]:
     """The generated tables by block name: each task's headline (``headline-<task>``) and, where the task has
-    one, its state breakdown (``breakdown-<task>``); the ablations of every task."""
+    one, its state breakdown (``breakdown-<task>``); the ablations of every task; the cross-model table."""
     found: dict[str, Callable[[], str]] = {}
     for name, task in TASKS.items():
         found[f"headline-{name}"] = functools.partial(headline, name)
         if task.breakdown(task.reliability_states()) is not None:
             found[f"breakdown-{name}"] = functools.partial(breakdown, name)
     found["ablations"] = ablations
+    found["aero"] = aero
     return found
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from football_bench.constants import REPO_ROOT
+from football_bench.physics.aero import DEFAULT_AERO
 from football_bench.physics.flight import DEFAULT_TIMESTEP_S
 from football_bench.tasks import Task
 
@@ -23,8 +24,9 @@ PUBLIC_SEED = 2023
 N_TEST = 1000
 N_RELIABILITY_FLIGHTS = 200
 N_R50_STATES = 50
-OFFICIAL_ENGINE = {"name": "fast", "timestep_s": DEFAULT_TIMESTEP_S}
-"""The engine that leaderboard entries are flown with (the MuJoCo engine agrees with it to 0.1 mm)."""
+OFFICIAL_ENGINE = {"name": "fast", "timestep_s": DEFAULT_TIMESTEP_S, "aero": DEFAULT_AERO}
+"""The engine and aerodynamic model that leaderboard entries are flown with (the MuJoCo engine agrees with the fast
+one to 0.1 mm); a result that names no model was flown with the default."""
 HIDDEN_SEED_ENV = "FOOTBALL_BENCH_HIDDEN_SEED"
 HIDDEN_SEED_FILE_ENV = "FOOTBALL_BENCH_HIDDEN_SEED_FILE"
 MIN_HIDDEN_SEED_BITS = 64
