@@ -3,13 +3,18 @@ engine agreeing under every model, the validation table of docs/physics.md, and 
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
 import pytest
 
 from football_bench import aero_validation
-from football_bench.evaluation import evaluate
+from football_bench import leaderboard as lb
+from football_bench.cli import main
+from football_bench.constants import REPO_ROOT
+from football_bench.evaluation import evaluate, read_result, write_result
+from football_bench.evaluation.report import format_result
 from football_bench.physics import AERO_NAMES, FlightParams, MujocoEngine, aero_force, make_engine, sample_kick_mix
 from football_bench.physics.aero import (
     drag_coefficient_speed_part_law,
@@ -127,15 +132,70 @@ class CurledChip:
         return kick_to_action(vel, np.tile([0.0, 0.0, 25.0], (len(obs), 1))).astype(np.float32)
 
 
+@pytest.fixture(scope="module")
+def curled() -> dict[str, dict]:
+    """CurledChip's result documents on Chip-v0 under the official model and under kl2018."""
+    return {aero: evaluate(CurledChip(), get_task("chip"), aero=aero, progress=False).doc for aero in AERO_NAMES[:2]}
+
+
 @pytest.mark.slow
-def test_re_under_another_model_is_the_cross_model_figure():
-    task = get_task("chip")
-    default = evaluate(CurledChip(), task, progress=False)
-    other = evaluate(CurledChip(), task, aero="kl2018", progress=False)
-    assert default.doc["engine"]["aero"] == "pan2022" and other.doc["engine"]["aero"] == "kl2018"
-    cross = default.metrics["Re_other_aero"]
+def test_re_under_another_model_is_the_cross_model_figure(curled):
+    default, other = curled["pan2022"], curled["kl2018"]
+    assert default["engine"]["aero"] == "pan2022" and other["engine"]["aero"] == "kl2018"
+    cross = default["metrics"]["Re_other_aero"]
     assert set(cross["models"]) == {"kl2018", "goff2010"}
-    assert cross["models"]["kl2018"] == other.re
-    assert other.metrics["Re_other_aero"]["models"]["pan2022"] == default.re
+    assert cross["models"]["kl2018"] == other["metrics"]["Re"]
+    assert other["metrics"]["Re_other_aero"]["models"]["pan2022"] == default["metrics"]["Re"]
     assert cross["worst"] == min(cross["models"].values())
-    assert 0.0 < default.re < 1.0 and len({default.re, *cross["models"].values()}) > 1
+    assert 0.0 < default["metrics"]["Re"] < 1.0 and len({default["metrics"]["Re"], *cross["models"].values()}) > 1
+    assert "Re, other models mean / worst" in format_result(default)
+
+
+@pytest.mark.slow
+def test_leaderboard_shows_the_other_models_and_checks_them(curled, tmp_path):
+    root = tmp_path / "board"
+    (root / "entries").mkdir(parents=True)
+    doc = curled["pan2022"]
+    lb.submit(write_result(doc, tmp_path / "new.json"), root)
+    old = copy.deepcopy(doc)  # a result made before the models: none of their fields
+    old["agent"]["name"] = "old"
+    del old["engine"]["aero"], old["metrics"]["Re_other_aero"], old["per_state"]["test"]["success_other_aero"]
+    lb.submit(write_result(old, tmp_path / "old.json"), root)
+    cross = doc["metrics"]["Re_other_aero"]
+    rows = {line.split(" | ")[1]: line for line in lb.build_markdown(root).splitlines() if line.startswith("| ")}
+    assert f"| {100 * cross['mean']:.1f} / {100 * cross['worst']:.1f} |" in rows["CurledChip"]
+    assert "| — |" in rows["old"]
+    forged = copy.deepcopy(doc)
+    forged["agent"]["name"] = "forged"
+    forged["metrics"]["Re_other_aero"]["mean"] = 1.0
+    with pytest.raises(lb.SubmitError, match="its Re_other_aero does not follow from its outcomes"):
+        lb.submit(write_result(forged, tmp_path / "forged.json"), root)
+    with pytest.raises(lb.SubmitError, match="not the official"):
+        lb.submit(write_result(curled["kl2018"], tmp_path / "kl.json"), root)
+
+
+def test_validate_physics_prints_the_table(capsys):
+    assert main(["validate-physics"]) == 0
+    out = capsys.readouterr().out
+    assert out.strip() == aero_validation.table(aero_validation.fly_all())
+    assert "| curling kick | `kl2018` |" in out
+
+
+def test_evaluate_refuses_an_unknown_model(capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        main(["evaluate", str(REPO_ROOT / "agents" / "random.py"), "--aero", "pan2023", "--out", str(tmp_path / "r.json")])
+    assert "invalid choice: 'pan2023'" in capsys.readouterr().err
+    assert not (tmp_path / "r.json").exists()
+
+
+@pytest.mark.slow
+def test_evaluate_cli_scores_under_another_model(capsys, tmp_path):
+    out = tmp_path / "r.json"
+    assert (
+        main(["evaluate", str(REPO_ROOT / "agents" / "heuristic.py"), "--task", "chip", "--aero", "goff2010", "--out", str(out), "--quiet"])
+        == 0
+    )
+    doc = read_result(out)
+    assert doc["engine"]["aero"] == "goff2010"
+    assert set(doc["metrics"]["Re_other_aero"]["models"]) == {"pan2022", "kl2018"}
+    assert "goff2010 aerodynamics" in capsys.readouterr().out
