@@ -25,6 +25,7 @@ from football_bench.physics.aero import (
 from football_bench.tasks import get_task
 from football_bench.tasks.action import kick_to_action
 
+AGENTS = REPO_ROOT / "agents"
 _cd0 = drag_coefficient_speed_part_law(np.exp)
 kl2018_cl = kl2018_lift_coefficient_law(_cd0, fitted_lift_coefficient, np.where)
 goff2010_cd = goff2010_drag_coefficient_law(np.exp, np.where)
@@ -183,7 +184,7 @@ def test_validate_physics_prints_the_table(capsys):
 
 def test_evaluate_refuses_an_unknown_model(capsys, tmp_path):
     with pytest.raises(SystemExit):
-        main(["evaluate", str(REPO_ROOT / "agents" / "random.py"), "--aero", "pan2023", "--out", str(tmp_path / "r.json")])
+        main(["evaluate", str(AGENTS / "random.py"), "--aero", "pan2023", "--out", str(tmp_path / "r.json")])
     assert "invalid choice: 'pan2023'" in capsys.readouterr().err
     assert not (tmp_path / "r.json").exists()
 
@@ -191,10 +192,8 @@ def test_evaluate_refuses_an_unknown_model(capsys, tmp_path):
 @pytest.mark.slow
 def test_evaluate_cli_scores_under_another_model(capsys, tmp_path):
     out = tmp_path / "r.json"
-    assert (
-        main(["evaluate", str(REPO_ROOT / "agents" / "heuristic.py"), "--task", "chip", "--aero", "goff2010", "--out", str(out), "--quiet"])
-        == 0
-    )
+    args = ["--task", "chip", "--aero", "goff2010", "--out", str(out), "--quiet"]
+    assert main(["evaluate", str(AGENTS / "heuristic.py"), *args]) == 0
     doc = read_result(out)
     assert doc["engine"]["aero"] == "goff2010"
     assert set(doc["metrics"]["Re_other_aero"]["models"]) == {"pan2022", "kl2018"}
