@@ -142,8 +142,11 @@ def _check_figures(doc: dict[str, Any]) -> None:
     per_state = doc.get("per_state")
     if per_state is not None:
         test, rel, r50 = per_state["test"], per_state["reliability"], per_state["r50"]
-        if {len(test[k]) for k in ("success", "reward", "t_s", "event")} != {N_TEST}:
+        other = test.get("success_other_aero", {})
+        if {len(x) for x in [*(test[k] for k in ("success", "reward", "t_s", "event")), *other.values()]} != {N_TEST}:
             raise SubmitError(f"its per-state test outcomes are not {N_TEST} of each kind.")
+        if OFFICIAL_ENGINE["aero"] in other:
+            raise SubmitError(f"it counts {OFFICIAL_ENGINE['aero']}, the model it was scored under, among the others.")
         if not _close(rel["states"], task.reliability_states().tolist()):
             raise SubmitError(f"its reliability states are not {task.id}'s.")
         if len(rel["successes"]) != len(labels) or len(r50["successes"]) != N_R50_STATES:

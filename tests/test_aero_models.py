@@ -14,6 +14,8 @@ from football_bench import leaderboard as lb
 from football_bench.cli import main
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation import evaluate, read_result, write_result
+from football_bench.evaluation.harness import metrics_from_outcomes
+from football_bench.evaluation.protocol import N_RELIABILITY_FLIGHTS
 from football_bench.evaluation.report import format_result
 from football_bench.physics import AERO_NAMES, FlightParams, MujocoEngine, aero_force, make_engine, sample_kick_mix
 from football_bench.physics.aero import (
@@ -173,6 +175,20 @@ def test_leaderboard_shows_the_other_models_and_checks_them(curled, tmp_path):
         lb.submit(write_result(forged, tmp_path / "forged.json"), root)
     with pytest.raises(lb.SubmitError, match="not the official"):
         lb.submit(write_result(curled["kl2018"], tmp_path / "kl.json"), root)
+    short = copy.deepcopy(doc)  # ten outcomes under kl2018, figures made to follow from them
+    short["agent"]["name"] = "short"
+    short["per_state"]["test"]["success_other_aero"]["kl2018"] = [1] * 10
+    labels = doc["metrics"]["R_r"]["labels"]
+    short["metrics"] = metrics_from_outcomes(short["per_state"], N_RELIABILITY_FLIGHTS, labels)
+    with pytest.raises(lb.SubmitError, match="per-state test outcomes are not 1000 of each kind"):
+        lb.submit(write_result(short, tmp_path / "short.json"), root)
+    itself = copy.deepcopy(doc)
+    itself["agent"]["name"] = "itself"
+    itself["per_state"]["test"]["success_other_aero"]["pan2022"] = doc["per_state"]["test"]["success"]
+    itself["metrics"] = metrics_from_outcomes(itself["per_state"], N_RELIABILITY_FLIGHTS, labels)
+    with pytest.raises(lb.SubmitError, match="the model it was scored under, among the others"):
+        lb.submit(write_result(itself, tmp_path / "itself.json"), root)
+    assert sorted(p.name for p in (root / "entries" / "chip").iterdir()) == ["curledchip.self.json", "old.self.json"]
 
 
 def test_validate_physics_prints_the_table(capsys):
