@@ -34,7 +34,6 @@ from football_bench.physics import constants as C
 from football_bench.physics.aero import (
     DEFAULT_AERO,
     GOFF2010,
-    KL2018,
     PAN2022,
     area_factor,
     drag_coefficient_speed_part_law,
@@ -105,16 +104,16 @@ def _cross(a: Tensor, b: Tensor) -> Tensor:
 def _gains(k: Tensor, speed: Tensor, spin: Tensor, cross: Tensor, p: Tensor, aero: int) -> tuple[Tensor, Tensor]:
     """The drag and lift gains of :func:`~football_bench.physics.aero.aero_force_scalar` under model ``aero``
     (the lift gain only where ``|v| > 0`` and ``|w x v| > 0``)."""
+    if aero == PAN2022:
+        return drag_gain(k, speed, spin, _cd_speed_part(speed, p), p), lift_gain(k, speed, spin, cross, p)
     sp = p[P_RADIUS] * spin / speed
     if aero == GOFF2010:
         drag = -k * _goff2010_cd(speed, torch.where(speed > 0, sp, 0.0)) * speed
+        cl = fitted_lift_coefficient(sp)
     else:
         drag = drag_gain(k, speed, spin, _cd_speed_part(speed, p), p)
-    if aero == PAN2022:
-        lift = lift_gain(k, speed, spin, cross, p)
-    else:
-        cl = _kl2018_cl(speed, sp, p) if aero == KL2018 else fitted_lift_coefficient(sp)
-        lift = k * speed * speed * cl / cross
+        cl = _kl2018_cl(speed, sp, p)
+    lift = k * speed * speed * cl / cross
     return drag, lift
 
 
