@@ -97,7 +97,9 @@ def test_kick_laws_are_the_agents_of_the_leaderboard_entries(agent, task):
     loaded = load_agent(AGENTS_DIR / f"{agent}.py", task_spec(get_task(task)))
     assert isinstance(loaded.agent, KICK_LAWS[agent])
     entry = json.loads((REPO_ROOT / "leaderboard" / "entries" / task / f"{agent}.self.json").read_text())
-    assert football_bench.evaluate(loaded.agent, task, progress=False).doc["metrics"] == entry["metrics"]
+    metrics = football_bench.evaluate(loaded.agent, task, progress=False).doc["metrics"]
+    metrics.pop("Re_other_aero")  # the entries predate the cross-model figure
+    assert metrics == entry["metrics"]
 
 
 @pytest.mark.parametrize("task", list(TASKS))
