@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -182,6 +183,9 @@ def _run(args: argparse.Namespace) -> int:
     flown = fly_all()
     print(table(flown))
     if args.write:
+        if not DOC.is_file():
+            print(f"football-bench: error: --write needs the repository checkout ({DOC} is missing).", file=sys.stderr)
+            return 1
         print(f"table written to {write_doc(flown)}")
         print(f"plot written to {plot(flown, PLOT)}")
     return 0
