@@ -133,9 +133,11 @@ def _train(args: argparse.Namespace) -> int:
     if config.task != args.task:
         raise ValueError(f"{args.config} is a config for {config.task!r}, not {args.task!r}.")
     out = args.out or Path("runs") / f"{args.algorithm}-{label}-seed{config.seed}"
-    summary = train(config, out, resume=args.resume, progress=not args.quiet)
-    print(json.dumps(summary, indent=1))
-    print(f"run written to {out}")
+    summary = train(config, out, resume=args.resume, progress=not args.quiet, wandb=args.wandb)
+    from football_bench.algorithms.train import format_summary
+
+    print(format_summary(summary))
+    print(f"run written to {out} (summary.json; TensorBoard: tensorboard --logdir {out})")
     return 0
 
 
@@ -323,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr.add_argument("--wandb", action="store_true", help="log to Weights & Biases too (pip install wandb)")
     tr.set_defaults(run=_train)
 
     rp = sub.add_parser("reproduce", help="train IRRL, its K=1 ablation and the baselines over seeds; write the report")

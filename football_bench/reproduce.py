@@ -24,9 +24,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
-from football_bench.algorithms import REPRODUCED
+from football_bench import over_seeds
+from football_bench.algorithms import BASELINES, REPRODUCED
 from football_bench.algorithms.config import irrl_settings
 from football_bench.algorithms.run_agent import agent_file
 from football_bench.constants import REPO_ROOT as REPO
@@ -197,24 +197,6 @@ def execute(runs: list[Run], budget: Budget, out: Path, jobs: int) -> list[str]:
 # ---------------------------------------------------------------- report
 
 
-def iqm_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
-    """Interquartile mean over seeds (``scipy.stats.trim_mean(x, 0.25)``; with fewer than 4 seeds
-    nothing is trimmed and it is the mean) and a percentile bootstrap interval of it."""
-    values = np.asarray(values, dtype=float)
-    iqm = float(stats.trim_mean(values, 0.25))
-    if len(values) < 2 or np.ptp(values) == 0:
-        return iqm, iqm, iqm
-    boot = stats.bootstrap(
-        (values,),
-        lambda x, axis: stats.trim_mean(x, 0.25, axis=axis),
-        confidence_level=confidence,
-        n_resamples=10_000,
-        method="percentile",
-        rng=np.random.default_rng(0),
-    )
-    return iqm, float(boot.confidence_interval.low), float(boot.confidence_interval.high)
-
-
 def _curve(run_dir: Path) -> list[dict[str, float]]:
     with open(run_dir / "curve.csv") as f:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
@@ -255,7 +237,6 @@ def _known(values: list[float | None], how: Any = np.mean) -> tuple[float | None
 
 def _row(algorithm: str, records: list[RunRecord]) -> str:
     m = [r.result["metrics"] for r in records]
-    iqm, lo, hi = iqm_interval(np.array([x["Re"] for x in m]) * 100)
     per_run = ", ".join(f"{100 * x['Re']:.1f} [{100 * x['Re_ci95'][0]:.1f}, {100 * x['Re_ci95'][1]:.1f}]" for x in m)
     to90, _ = _known([r.summary["to_90pct_of_final"]["samples"] for r in records], np.median)
     to95, _ = _known([r.summary["to_95pct_of_final"]["samples"] for r in records], np.median)
@@ -266,7 +247,7 @@ def _row(algorithm: str, records: list[RunRecord]) -> str:
         str(len(records)),
         f"{np.mean([r.summary['samples'] for r in records]):,.0f}",
         per_run,
-        f"**{iqm:.1f}** [{lo:.1f}, {hi:.1f}]",
+        over_seeds.aggregates(np.array([x["Re"] for x in m]), ("IQM",))["IQM"].cell(),
         _fmt(100 * float(np.mean([x["R_r"]["mean"] for x in m])), unit=" %"),
         _fmt(100 * float(np.mean([x["R_r"]["worst"] for x in m])), unit=" %"),
         _fmt(float(np.mean([x["t_a"] for x in m])), ".4f"),
@@ -321,6 +302,99 @@ def plot_curves(groups: dict[str, list[RunRecord]], ceiling: float | None, path:
     plt.close(fig)
 
 
+def _task_sets(by_task: dict[str, dict[str, list[RunRecord]]]) -> list[tuple[str, ...]]:
+    """Every set of two or more tasks that some algorithm has finished runs on, the largest first."""
+    covered = {tuple(t for t in by_task if a in by_task[t]) for a in ALGORITHMS}
+    order = list(TASKS)
+    return sorted((c for c in covered if len(c) >= 2), key=lambda c: (-len(c), [order.index(t) for t in c]))
+
+
+def _scores(by_task: dict[str, dict[str, list[RunRecord]]], algorithm: str, tasks: tuple[str, ...]) -> np.ndarray:
+    """Re of ``algorithm``'s runs: a row per seed finished on every one of ``tasks``, a column per task."""
+    seeds = set.intersection(*({r.run.seed for r in by_task[t][algorithm]} for t in tasks))
+    re = {(r.run.task, r.run.seed): r.result["metrics"]["Re"] for t in tasks for r in by_task[t][algorithm]}
+    return np.array([[re[t, s] for t in tasks] for s in sorted(seeds)]).reshape(len(seeds), len(tasks))
+
+
+def _media(path: Path, report_path: Path, caption: str, alt: str) -> list[str]:
+    return [f"![{alt}]({os.path.relpath(path, report_path.parent)})", "", f"*{caption}*", ""]
+
+
+def over_tasks(
+    by_task: dict[str, dict[str, list[RunRecord]]], budget: Budget, report_path: Path, media_dir: Path
+) -> list[str]:
+    """The report's statistics over seeds and tasks together (rliable): IQM, mean and median with their intervals
+    on every set of tasks that some algorithm has runs on; on the largest, IRRL's probability of improvement over
+    each baseline and the performance profiles. Their plots go to ``media_dir``."""
+    sets = _task_sets(by_task)
+    if not sets:
+        return []
+    lines = [
+        "### Over seeds and tasks",
+        "",
+        f"rliable's estimates (Agarwal et al., 2021) over the {len(budget.seeds)} training seeds of every task: "
+        "the IQM is the mean of the middle half of all runs (25 % trimmed at each end), the mean and the median are "
+        "those of the per-task means; each interval is a percentile stratified bootstrap 95 % interval (runs "
+        f"resampled within each task; {over_seeds.BOOTSTRAP_REPS:,} resamples, seed {over_seeds.BOOTSTRAP_SEED}). "
+        "A run is one trained policy's `Re` on the public seed; an algorithm counts the seeds finished on every "
+        "task of the set.",
+        "",
+    ]
+    for i, tasks in enumerate(sets):
+        ids = ", ".join(get_task(t).id for t in tasks)
+        algorithms = [a for a in ALGORITHMS if all(a in by_task[t] for t in tasks)]
+        scores = {a: x for a in algorithms if len(x := _scores(by_task, a, tasks))}
+        estimates = {a: over_seeds.aggregates(x) for a, x in scores.items()}
+        lines += [
+            f"#### {ids}",
+            "",
+            "| algorithm | seeds x tasks | Re IQM [95 %] | Re mean [95 %] | Re median [95 %] |",
+            "|---|---|---|---|---|",
+        ]
+        for a, x in scores.items():
+            cells = [f"**{a}**", f"{x.shape[0]} x {x.shape[1]}", *(estimates[a][m].cell() for m in over_seeds.METRICS)]
+            lines.append("| " + " | ".join(cells) + " |")
+        stem = f"reproduce_{budget.name}_{'-'.join(tasks)}"
+        plot = over_seeds.plot_intervals(estimates, media_dir / f"{stem}_intervals.png", f"Re on {ids}")
+        caption = (
+            f"IQM, mean and median of Re over the training seeds and tasks {ids} ({budget.name} budget): the black "
+            "line is the estimate, the bar its stratified bootstrap 95 % interval."
+        )
+        lines += ["", *_media(plot, report_path, caption, f"interval estimates on {ids}")]
+        baselines = [b for b in scores if b in BASELINES]
+        if i > 0 or "irrl" not in scores or not baselines:
+            continue
+        poi = {b: over_seeds.improvement(scores["irrl"], scores[b]) for b in baselines}
+        lines += [
+            f"Probability of improvement on {ids}: P(IRRL > baseline), the probability that an IRRL run beats a run "
+            "of the baseline on a task (ties count half), averaged over the tasks, with its stratified bootstrap "
+            "95 % interval; 0.5 is a tie.",
+            "",
+            "| IRRL against | P(IRRL > baseline) [95 %] | " + " | ".join(get_task(t).id for t in tasks) + " |",
+            "|---|---|" + "---|" * len(tasks),
+        ]
+        for b, (estimate, per_task) in poi.items():
+            lines.append(f"| {b} | {estimate.cell(1.0, '.2f')} | " + " | ".join(f"{p:.2f}" for p in per_task) + " |")
+        plot = over_seeds.plot_improvement(
+            {b: e for b, (e, _) in poi.items()}, "irrl", media_dir / f"{stem}_improvement.png", f"IRRL on {ids}"
+        )
+        caption = (
+            f"Probability that a run of IRRL beats a run of each baseline on a task, averaged over {ids} "
+            f"({budget.name} budget), with its stratified bootstrap 95 % interval; left of the dashed line the "
+            "baseline is the better."
+        )
+        lines += ["", *_media(plot, report_path, caption, f"probability of improvement on {ids}")]
+        curves = {a: over_seeds.profile(x) for a, x in scores.items()}
+        plot = over_seeds.plot_profiles(curves, media_dir / f"{stem}_profiles.png", f"Performance profiles on {ids}")
+        caption = (
+            f"Performance profiles on {ids} ({budget.name} budget): the fraction of all runs (seeds x tasks) whose Re "
+            "exceeds each threshold τ, with stratified bootstrap 95 % bands; a curve above another is better at "
+            "every threshold."
+        )
+        lines += _media(plot, report_path, caption, f"performance profiles on {ids}")
+    return lines
+
+
 def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_dir: Path) -> str:
     """The markdown of the comparison (and its plots in ``media_dir``) for every finished run."""
     finished = [r for r in runs if _finished(out / "runs" / r.name)]
@@ -337,23 +411,27 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
     lines += [
         f"Budget per run: {budget.total_samples:,} training states or {budget.time_budget_s:.0f} s of training, "
         f"whichever comes first; validation every {budget.eval_every_samples:,} states on "
-        f"{budget.n_validation_states:,} states of the validation seed; training seeds {list(budget.seeds)}. "
-        f"Each trained policy is evaluated by the harness on the public seed. {len(finished)} of {len(runs)} runs "
-        "finished" + (f"; not yet: {', '.join(missing)}." if missing else "."),
+        f"{budget.n_validation_states:,} states of the validation seed; {len(budget.seeds)} training seeds "
+        f"({', '.join(map(str, budget.seeds))}: the {budget.name} budget's `seeds`). Each trained policy is evaluated "
+        f"by the harness on the public seed. {len(finished)} of {len(runs)} runs finished"
+        + (f"; not yet: {', '.join(missing)}." if missing else "."),
         "",
-        "Columns: `Re` of each run with its Wilson 95 % interval; the interquartile mean (IQM) over seeds with a "
-        "percentile bootstrap 95 % interval over seeds (with 3 seeds the IQM trims nothing and is the mean); `R_r` "
+        "Columns: `Re` of each run with its Wilson 95 % interval; the interquartile mean (IQM) of `Re` over seeds "
+        f"with a percentile bootstrap 95 % interval over seeds (rliable, {over_seeds.BOOTSTRAP_REPS:,} resamples, "
+        f"seed {over_seeds.BOOTSTRAP_SEED}; with 3 seeds the IQM trims nothing and is the mean, and the interval "
+        "spans the seeds: three draws of the lowest seed have probability 1/27 > 2.5 %); `R_r` "
         "mean and worst state, `t_a` [s/m], states trained: means over seeds; states to 90 / 95 % of the final "
         "validation Re: "
         "median over seeds; wall and CPU time of training: mean over seeds; peak memory (RSS) of the training "
         "process: the largest; network weights: every network the learner keeps (actor, critics, target copies), "
-        "float32.",
+        "float32. The statistics over seeds and tasks together follow the tasks' sections.",
         "",
     ]
     header = (
         "| algorithm | seeds | states trained | Re per run [Wilson 95 %] | Re IQM [bootstrap 95 %] | R_r mean "
         "| R_r worst | t_a | states to 90 % | states to 95 % | wall time | CPU time | peak memory | network weights |"
     )
+    by_task: dict[str, dict[str, list[RunRecord]]] = {}
     for task in TASKS:
         by_algorithm: dict[str, list[RunRecord]] = {}
         for rec in records:
@@ -361,6 +439,7 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
                 by_algorithm.setdefault(rec.run.algorithm, []).append(rec)
         if not by_algorithm:
             continue
+        by_task[task] = by_algorithm
         task_id = get_task(task).id
         ceiling_file = Path(str(CEILING_RESULTS).format(task=task))
         ceiling = read_result(ceiling_file)["metrics"]["Re"] if ceiling_file.is_file() else None
@@ -379,6 +458,7 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
         plot_curves({a: by_algorithm[a] for a in ALGORITHMS if a in by_algorithm}, ceiling, plot, title)
         rel = os.path.relpath(plot, report_path.parent)
         lines += ["", f"![{task_id} learning curves]({rel})", ""]
+    lines += over_tasks(by_task, budget, report_path, media_dir)
     kept = out.relative_to(REPO) if out.is_relative_to(REPO) else out
     lines += [
         f"Regenerate: `football-bench reproduce --budget {budget.name}` (finished runs are kept in `{kept}/runs/`, "
@@ -435,4 +515,4 @@ def reproduce(
     return report_path, failed
 
 
-__all__ = ["ALGORITHMS", "BUDGETS", "Budget", "Run", "iqm_interval", "reproduce", "trains_on"]
+__all__ = ["ALGORITHMS", "BUDGETS", "Budget", "Run", "reproduce", "trains_on"]

@@ -22,7 +22,8 @@ import numpy as np
 
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.protocol import N_TEST, PUBLIC
-from football_bench.reproduce import BUDGETS, Run, RunRecord, iqm_interval
+from football_bench.over_seeds import iqm
+from football_bench.reproduce import BUDGETS, Run, RunRecord
 from football_bench.tasks import TASKS, get_task
 
 DOC = REPO_ROOT / "docs" / "results.md"
@@ -81,17 +82,21 @@ def _seeds(task: str, algorithm: str) -> list[RunRecord]:
     return [RunRecord.load(r, RUNS / r.name) for r in runs if (RUNS / r.name / "result.json").is_file()]
 
 
+SEEDS = " / ".join(map(str, BUDGETS["full"].seeds))
+"""The full reproduction's training seeds, as the tables' headers name them."""
+
+
 def _over_seeds(records: list[RunRecord]) -> str:
-    re = np.array([r.result["metrics"]["Re"] for r in records]) * 100
-    iqm, lo, hi = iqm_interval(re)
-    return f"{iqm:.1f} % [{lo:.1f}, {hi:.1f}] ({' / '.join(f'{x:.1f}' for x in re)})"
+    re = np.array([r.result["metrics"]["Re"] for r in records])
+    return f"{_pct(iqm(re))} % ({' / '.join(_pct(x) for x in re)})"
 
 
 def headline(task: str) -> str:
     """One row per agent: public-seed metrics, the hidden-seed Re, Re over training seeds; the paper's."""
     lines = [
-        "| agent | training states | Re [Wilson 95 %] | Re, hidden seed | Re over training seeds: IQM [bootstrap 95 %]"
-        " (seeds 0 / 1 / 2) | R_r mean (per state) | R_r worst | R_r@50 mean / worst | t_a all / successes [s/m]"
+        "| agent | training states | Re [Wilson 95 %] | Re, hidden seed | Re over training seeds: IQM"
+        f" (seeds {SEEDS}; intervals: § Reproduction) | R_r mean (per state) | R_r worst | R_r@50 mean / worst"
+        " | t_a all / successes [s/m]"
         " | mean reward |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -127,7 +132,7 @@ def headline(task: str) -> str:
 def ablations() -> str:
     """IRRL's variants over the reproduction's training seeds, against IRRL as configured."""
     lines = [
-        "| task | variant | Re seeds 0 / 1 / 2 | Re IQM [bootstrap 95 %] | against IRRL, per seed [points] "
+        f"| task | variant | Re seeds {SEEDS} | Re IQM (intervals: § Reproduction) | against IRRL, per seed [points] "
         "| R_r mean / worst | t_a [s/m] | training wall time |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -138,13 +143,12 @@ def ablations() -> str:
             if not records:
                 continue
             m = [r.result["metrics"] for r in records]
-            iqm, lo, hi = iqm_interval(np.array([x["Re"] for x in m]) * 100)
             delta = " / ".join(f"{100 * (x['Re'] - base[r.run.seed]):+.1f}" for r, x in zip(records, m, strict=True))
             cells = [
                 get_task(task).id,
                 label,
                 " / ".join(f"{_pct(x['Re'])}" for x in m) + " %",
-                f"{iqm:.1f} % [{lo:.1f}, {hi:.1f}]",
+                f"{_pct(iqm(np.array([x['Re'] for x in m])))} %",
                 "—" if algorithm == "irrl" else delta,
                 f"{_pct(np.mean([x['R_r']['mean'] for x in m]))} / {_pct(np.mean([x['R_r']['worst'] for x in m]))} %",
                 f"{np.mean([x['t_a'] for x in m]):.4f}",

@@ -26,6 +26,7 @@ from football_bench.envs.gym_env import KickVectorEnv
 from football_bench.envs.sb3_vec_env import KickSb3VecEnv
 from football_bench.evaluation import read_result, task_spec
 from football_bench.tasks import get_task
+from tests.events import scalars
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -101,6 +102,10 @@ def test_baseline_run_is_evaluated_through_the_contract(algorithm, tmp_path):
         assert (run_dir / name).is_file(), name
     assert summary["samples"] >= 768 and summary["algorithm"] == algorithm and summary["network_params"] > 0
     assert [int(r[0]) for r in curve(run_dir)][:4] == [0, 256, 512, 768]
+    # SB3's logger wrote TensorBoard's event files: the validation points and SB3's own training values
+    logged = scalars(run_dir / "tensorboard")
+    assert [step for step, _ in logged["validation/Re"]] == [int(r[0]) for r in curve(run_dir)]
+    assert "validation/mean_reward" in logged and "train/n_updates" in logged, sorted(logged)
     saved = torch.load(run_dir / "policy.pt", weights_only=True)
     assert saved["algorithm"] == algorithm and not any(k.startswith(CRITIC_PREFIXES) for k in saved["state_dict"])
     # the acting network alone acts exactly as the trained model does

@@ -30,9 +30,10 @@ def test_results_tables_equal_their_result_files(doc):
     assert {f"headline-{t}" for t in with_entries} | {"ablations", "breakdown-chip"} <= blocks
 
 
+@pytest.mark.slow
 def test_reproduction_section_equals_its_runs(doc, tmp_path):
     """The generated section of ``football-bench reproduce --budget full``, rebuilt from the committed runs of
-    every task."""
+    every task (slow: rliable's bootstraps, the probability of improvement's above all, take tens of seconds)."""
     budget = BUDGETS["full"]
     out = REPO_ROOT / "results" / "reproduce-full"
     text = report(plan(budget, ALGORITHMS, tuple(TASKS)), budget, out, tmp_path / "results.md", tmp_path / "media")

@@ -222,7 +222,9 @@ def test_wilson_interval_matches_statsmodels(k, n):
     )
 
 
-@pytest.mark.parametrize(("both", "only_a", "only_b", "neither"), [(900, 30, 12, 58), (10, 0, 5, 985), (50, 7, 7, 36)])
+@pytest.mark.parametrize(
+    ("both", "only_a", "only_b", "neither"), [(900, 30, 12, 58), (10, 0, 5, 985), (50, 7, 7, 36), (995, 0, 0, 5)]
+)
 def test_mcnemar_matches_statsmodels(both, only_a, only_b, neither):
     a = np.array([1] * both + [1] * only_a + [0] * only_b + [0] * neither, dtype=bool)
     b = np.array([1] * both + [0] * only_a + [1] * only_b + [0] * neither, dtype=bool)

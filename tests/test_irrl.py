@@ -21,12 +21,13 @@ from football_bench.algorithms.irrl import IRRL, IRRLConfig, TensorReplay
 from football_bench.algorithms.networks import Actor, ball_head
 from football_bench.algorithms.policy import policy_agent
 from football_bench.algorithms.problem import DeviceTaskProblem, TaskProblem, resolve_device
-from football_bench.algorithms.train import train_irrl, validate
+from football_bench.algorithms.train import format_summary, train_irrl, validate
 from football_bench.cli import main
 from football_bench.evaluation.contract import task_spec
 from football_bench.kicks import CurlAgent
 from football_bench.tasks import action_to_kick, chip_v0, get_task, kick_to_action, mirror_actions
 from football_bench.tasks.xp import array_namespace
+from tests.events import scalars
 
 
 class NoisyTarget:
@@ -237,6 +238,13 @@ def test_train_run_resumes_to_the_same_curve(tmp_path):
     assert len(curve("straight")) == 4
     for name in ("policy.pt", "curve.png", "config.json", "summary.json"):
         assert (tmp_path / "straight" / name).exists()
+    # TensorBoard holds the curve too, the resumed run's two sessions (two event files) as one
+    logged = scalars(tmp_path / "resumed" / "tensorboard")
+    rows = curve("resumed")
+    assert [step for step, _ in logged["validation/Re"]] == [int(r[0]) for r in rows]
+    np.testing.assert_allclose([v for _, v in logged["validation/mean_reward"]], [float(r[2]) for r in rows], rtol=1e-6)
+    assert {"train/critic_loss", "train/noise_std", "time/wall_time_s"} <= set(logged)
+    assert "training states                 1,536" in format_summary(resumed).splitlines()
 
 
 def test_config_files_are_complete_and_typed():

@@ -8,7 +8,9 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from scipy import stats
 
+from football_bench import over_seeds
 from football_bench.cli import main
 from football_bench.reproduce import (
     ALGORITHMS,
@@ -16,7 +18,6 @@ from football_bench.reproduce import (
     BUDGETS,
     CEILING_RESULTS,
     END,
-    iqm_interval,
     plan,
     trains_on,
     write_report,
@@ -24,13 +25,48 @@ from football_bench.reproduce import (
 from football_bench.tasks import TASKS
 
 
-def test_iqm_and_bootstrap_over_seeds():
-    iqm, lo, hi = iqm_interval(np.array([10.0, 20.0, 30.0, 40.0]))
-    assert iqm == 25.0  # the middle half: (20 + 30) / 2
-    assert 10.0 <= lo < iqm < hi <= 40.0
-    assert iqm_interval(np.array([1.0, 2.0, 6.0]))[0] == 3.0  # 3 seeds: nothing trimmed, the mean
-    assert iqm_interval(np.array([5.0, 5.0, 5.0])) == (5.0, 5.0, 5.0)
-    assert iqm_interval(np.array([7.0])) == (7.0, 7.0, 7.0)
+@pytest.fixture
+def few_resamples(monkeypatch):
+    """The statistics' behaviour, not their precision: 200 bootstrap resamples keep these tests fast."""
+    monkeypatch.setattr(over_seeds, "BOOTSTRAP_REPS", 200)
+
+
+@pytest.mark.usefixtures("few_resamples")
+def test_iqm_mean_and_median_with_stratified_intervals():
+    seeds = over_seeds.aggregates(np.array([0.1, 0.2, 0.3, 0.4]))
+    assert seeds["IQM"].point == pytest.approx(0.25)  # the middle half: (0.2 + 0.3) / 2
+    assert 0.1 <= seeds["IQM"].low < 0.25 < seeds["IQM"].high <= 0.4
+    three = over_seeds.aggregates(np.array([0.1, 0.2, 0.6]))
+    assert three["IQM"].point == pytest.approx(0.3) == three["mean"].point == three["median"].point  # the mean
+    # three seeds: three draws of the lowest have probability 1/27 > 2.5 %, so the interval spans the seeds
+    assert (three["IQM"].low, three["IQM"].high) == pytest.approx((0.1, 0.6))
+    assert over_seeds.aggregates(np.full(3, 0.5))["IQM"] == over_seeds.Estimate(0.5, 0.5, 0.5)
+    # over tasks: the IQM pools every run; the mean and median are those of the per-task means
+    runs = np.array([[0.9, 0.2, 0.5], [0.8, 0.3, 0.1], [1.0, 0.1, 0.3]])
+    state = np.random.get_state()  # noqa: NPY002
+    tasks = over_seeds.aggregates(runs)
+    assert tasks["IQM"].point == pytest.approx(stats.trim_mean(runs.ravel(), 0.25))
+    assert tasks["mean"].point == pytest.approx(0.4667, abs=1e-4) and tasks["median"].point == pytest.approx(0.3)
+    assert all(e.low <= e.point <= e.high for e in tasks.values())
+    assert over_seeds.aggregates(runs) == tasks  # seeded: the same runs, the same intervals
+    assert all(np.array_equal(a, b) for a, b in zip(np.random.get_state(), state, strict=True))  # noqa: NPY002
+    with pytest.raises(ValueError, match="at least one run"):
+        over_seeds.aggregates(np.zeros((0, 2)))
+
+
+@pytest.mark.usefixtures("few_resamples")
+def test_probability_of_improvement_and_performance_profile():
+    better, worse = np.array([[0.9, 0.8], [0.95, 0.7]]), np.array([[0.5, 0.75], [0.6, 0.6]])
+    estimate, per_task = over_seeds.improvement(better, worse)
+    assert per_task == [1.0, 0.75] and estimate.point == pytest.approx(0.875)  # 3 of 4 pairs on task 2
+    assert estimate.low <= 0.875 <= estimate.high <= 1.0
+    assert over_seeds.improvement(worse, worse)[0].point == 0.5
+    with pytest.raises(ValueError, match="same tasks"):
+        over_seeds.improvement(better, worse[:, :1])
+    curve, band = over_seeds.profile(better)
+    assert curve.shape == over_seeds.TAUS.shape and band.shape == (2, len(over_seeds.TAUS))
+    assert curve[0] == 1.0 and curve[-1] == 0.0 and np.all(np.diff(curve) <= 0)
+    assert curve[over_seeds.TAUS.searchsorted(0.75)] == 0.75  # 3 of the 4 runs above 0.75
 
 
 def test_report_replaces_only_its_block(tmp_path):

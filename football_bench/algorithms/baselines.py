@@ -26,7 +26,7 @@ import torch
 from stable_baselines3 import DDPG, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.logger import configure
+from stable_baselines3.common.logger import Logger, configure
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
@@ -41,12 +41,16 @@ from football_bench.algorithms.config import CONFIG_DIR, RunConfig
 from football_bench.algorithms.networks import ObsScaler
 from football_bench.algorithms.problem import TaskProblem
 from football_bench.algorithms.train import (
+    TENSORBOARD_DIR,
     Curve,
+    ScalarLog,
+    WandbLog,
     atomic_save,
     check_run_dir,
     check_same_settings,
     load_checkpoint,
     progress_bar,
+    require_wandb,
     validate,
 )
 from football_bench.envs.sb3_vec_env import KickSb3VecEnv
@@ -238,6 +242,22 @@ def network_params(model: BaseAlgorithm) -> int:
     return sum(p.numel() for p in model.policy.parameters())
 
 
+class Sb3Log:
+    """SB3's own logger, its TensorBoard output in the run's ``tensorboard/``: at each validation point the run's
+    scalars join what SB3 recorded since the last (its ``train/`` losses and rates), and all are written."""
+
+    def __init__(self, logger: Logger) -> None:
+        self.logger = logger
+
+    def write(self, step: int, scalars: dict[str, float]) -> None:
+        for name, value in scalars.items():
+            self.logger.record(name, value)
+        self.logger.dump(step)
+
+    def close(self) -> None:
+        self.logger.close()
+
+
 class _RunCallback(BaseCallback):
     """Validation points, checkpoints, progress and the time budget, inside SB3's ``learn``."""
 
@@ -258,14 +278,18 @@ class _RunCallback(BaseCallback):
             run.save()
             self.successes = self.kicks = 0
             self.next_eval += c.eval_every_samples
-            run.bar.set_postfix(val_Re=f"{100 * run.curve.rows[-1]['val_re']:.1f}%")
+            run.bar.set_postfix(run.curve.postfix())
         return run.curve.elapsed_s < c.time_budget_s
 
 
 class BaselineRun:
     """One baseline training run in its directory (see ``train.py`` for the layout)."""
 
-    def __init__(self, config: BaselineConfig, run_dir: Path, resume: bool, progress: bool) -> None:
+    def __init__(
+        self, config: BaselineConfig, run_dir: Path, resume: bool, progress: bool, wandb: bool = False
+    ) -> None:
+        if wandb:
+            require_wandb()
         self.config, self.run_dir = config, run_dir
         self.meta = check_run_dir(run_dir, resume)
         self.problem = TaskProblem(config.task, config.engine)
@@ -283,10 +307,14 @@ class BaselineRun:
             self.env.seed(config.seed + self.model.num_timesteps)  # SB3 resets the env on resuming
         else:
             self.model = build_model(config, self.env)
-        self.model.set_logger(configure(None, []))  # silent; read by ``record`` for the critic's loss
+        # ``record`` reads the critic's loss from it before each validation point writes it out
+        self.model.set_logger(configure(str(run_dir / TENSORBOARD_DIR), ["tensorboard"]))
         (run_dir / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1) + "\n")
+        logs: list[ScalarLog] = [Sb3Log(self.model.logger)]
+        if wandb:
+            logs.append(WandbLog(run_dir, dataclasses.asdict(config)))
         name = config.algorithm.upper()
-        self.curve = Curve(run_dir, f"{name} (SB3) on {self.problem.task.id}", rows, elapsed)
+        self.curve = Curve(run_dir, f"{name} (SB3) on {self.problem.task.id}", rows, elapsed, logs)
         self.bar = progress_bar(config.total_samples, self.model.num_timesteps, progress, name)
 
     def act(self, states: np.ndarray) -> np.ndarray:
@@ -344,6 +372,9 @@ class BaselineRun:
         )
 
 
-def train_baseline(config: BaselineConfig, run_dir: str | Path, resume: bool = False, progress: bool = True) -> dict:
-    """Train an SB3 baseline under ``config`` into ``run_dir``; returns the run's summary."""
-    return BaselineRun(config, Path(run_dir), resume, progress).train()
+def train_baseline(
+    config: BaselineConfig, run_dir: str | Path, resume: bool = False, progress: bool = True, wandb: bool = False
+) -> dict:
+    """Train an SB3 baseline under ``config`` into ``run_dir`` (``wandb``: its scalars to Weights & Biases too);
+    returns the run's summary."""
+    return BaselineRun(config, Path(run_dir), resume, progress, wandb).train()

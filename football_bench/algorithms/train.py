@@ -1,9 +1,11 @@
 """Training runs: validation, checkpoints and resume, learning curves, progress.
 
 A run directory holds ``config.json`` (every hyperparameter of the run), ``curve.csv``
-(samples, wall time, validation Re and reward, ...), ``curve.png``, a checkpoint (everything
-needed to resume) and, at the end, ``policy.pt`` (what an agent acts with) and
-``summary.json``. IRRL and the Stable-Baselines3 baselines share this layout.
+(samples, wall time, validation Re and reward, ...), ``curve.png``, TensorBoard event files in
+``tensorboard/`` (``tensorboard --logdir runs``), a checkpoint (everything needed to resume)
+and, at the end, ``policy.pt`` (what an agent acts with) and ``summary.json``. With
+``wandb=True`` the same scalars go to Weights & Biases too (its files in ``wandb/``). IRRL and
+the Stable-Baselines3 baselines share this layout.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import torch
@@ -30,6 +32,16 @@ from football_bench.evaluation.contract import task_spec
 from football_bench.kicks import load_start_agent
 
 CURVE_FIELDS = ("samples", "wall_time_s", "val_re", "val_reward", "train_success", "critic_loss", "noise_std")
+SCALARS = {
+    "val_re": "validation/Re",
+    "val_reward": "validation/mean_reward",
+    "train_success": "train/success_rate",
+    "critic_loss": "train/critic_loss",
+    "noise_std": "train/noise_std",
+    "wall_time_s": "time/wall_time_s",
+}
+"""The curve's fields as TensorBoard and W&B name them (its ``samples``: their step)."""
+TENSORBOARD_DIR = "tensorboard"
 BUDGET_FIELDS = frozenset({"total_samples", "time_budget_s"})
 """The settings a resumed run may change: it may be given more samples or more time, nothing else."""
 
@@ -121,11 +133,76 @@ def check_same_settings(run_dir: Path, saved: dict[str, Any], config: dict[str, 
         )
 
 
+class ScalarLog(Protocol):
+    """Somewhere a run's validation points go besides ``curve.csv``."""
+
+    def write(self, step: int, scalars: dict[str, float]) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class TensorBoardLog:
+    """Event files in the run's ``tensorboard/``, written by torch's ``SummaryWriter`` (a resumed run adds a file)."""
+
+    def __init__(self, run_dir: Path) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.writer = SummaryWriter(str(run_dir / TENSORBOARD_DIR))
+
+    def write(self, step: int, scalars: dict[str, float]) -> None:
+        for name, value in scalars.items():
+            self.writer.add_scalar(name, value, step)
+        self.writer.flush()
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def require_wandb() -> Any:
+    """The ``wandb`` module, or a clear error saying how to install it."""
+    try:
+        import wandb
+    except ImportError:
+        raise ValueError(
+            "--wandb needs Weights & Biases, which is not installed: pip install 'football-bench[wandb]' "
+            "(set WANDB_MODE=offline to keep the run on this machine)."
+        ) from None
+    return wandb
+
+
+class WandbLog:
+    """The run's scalars to Weights & Biases (project ``$WANDB_PROJECT``, default ``football-bench``), its files in
+    the run's ``wandb/``; the W&B run id is kept in ``wandb-id`` so that a resumed run continues the same W&B run."""
+
+    def __init__(self, run_dir: Path, config: dict[str, Any]) -> None:
+        wandb = require_wandb()
+        id_file = run_dir / "wandb-id"
+        run_id = id_file.read_text().strip() if id_file.is_file() else os.urandom(4).hex()
+        id_file.write_text(run_id + "\n")
+        project = os.environ.get("WANDB_PROJECT", "football-bench")
+        self.run = wandb.init(
+            project=project, name=run_dir.name, id=run_id, resume="allow", dir=str(run_dir), config=config
+        )
+
+    def write(self, step: int, scalars: dict[str, float]) -> None:
+        self.run.log(scalars, step=step)
+
+    def close(self) -> None:
+        self.run.finish()
+
+
 class Curve:
     """A run's learning curve: validation points written to ``curve.csv`` and ``curve.png`` as they come."""
 
-    def __init__(self, run_dir: Path, title: str, rows: list[dict[str, float]], elapsed_s: float) -> None:
-        self.run_dir, self.title, self.rows = run_dir, title, rows
+    def __init__(
+        self,
+        run_dir: Path,
+        title: str,
+        rows: list[dict[str, float]],
+        elapsed_s: float,
+        logs: list[ScalarLog],
+    ) -> None:
+        self.run_dir, self.title, self.rows, self.logs = run_dir, title, rows, logs
         self._before_s, self._start = elapsed_s, time.perf_counter()
 
     @property
@@ -148,6 +225,15 @@ class Curve:
             writer.writeheader()
             writer.writerows(self.rows)
         plot_curve(self.rows, self.run_dir / "curve.png", self.title)
+        row = self.rows[-1]
+        scalars = {name: row[field] for field, name in SCALARS.items() if math.isfinite(row[field])}
+        for log in self.logs:
+            log.write(samples, scalars)
+
+    def postfix(self, **extra: str) -> dict[str, str]:
+        """The progress bar's postfix: the last validation point's Re and mean reward, and ``extra``."""
+        row = self.rows[-1]
+        return {"val_Re": f"{100 * row['val_re']:.1f}%", "val_reward": f"{row['val_reward']:.3f}", **extra}
 
     def summary(self, **fields: Any) -> dict[str, Any]:
         """Write and return ``summary.json``: ``fields`` and the curve's final, best and 90 / 95 % points."""
@@ -161,15 +247,61 @@ class Curve:
             "to_95pct_of_final": time_to_fraction(self.rows, 0.95),
         }
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+        for log in self.logs:
+            log.close()
         return summary
+
+
+SUMMARY_LABELS = {
+    "algorithm": "algorithm",
+    "task": "task",
+    "setting": "setting",
+    "repeats": "flights per (state, action), K",
+    "target_networks": "target networks",
+    "seed": "seed",
+    "network_params": "network parameters",
+    "samples": "training states",
+    "wall_time_s": "wall time",
+    "final_val_re": "final validation Re",
+    "best_val_re": "best validation Re",
+    "to_90pct_of_final": "to 90 % of the final Re",
+    "to_95pct_of_final": "to 95 % of the final Re",
+}
+"""``summary.json``'s fields as the end-of-training table names them, in its order."""
+
+
+def _summary_value(key: str, value: Any) -> str:
+    if key.endswith("_val_re"):
+        return f"{100 * value:.1f} %"
+    if key == "wall_time_s":
+        return f"{value:,.0f} s"
+    if isinstance(value, dict):  # a point of the curve: states and wall time
+        if value["samples"] is None:
+            return "never"
+        return f"{value['samples']:,} states, {value['wall_time_s']:,.0f} s"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return f"{value:,}" if isinstance(value, int) else str(value)
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    """A run's summary as a two-column table: what ``train`` prints at the end (``summary.json`` has it all)."""
+    keys = [k for k in SUMMARY_LABELS if k in summary] + [k for k in summary if k not in SUMMARY_LABELS]
+    width = max(len(SUMMARY_LABELS.get(k, k)) for k in keys)
+    return "\n".join(f"{SUMMARY_LABELS.get(k, k):<{width}}  {_summary_value(k, summary[k])}" for k in keys)
 
 
 def progress_bar(total: int, initial: int, progress: bool, desc: str) -> tqdm:
     return tqdm(total=total, initial=initial, unit="state", disable=not progress, file=sys.stderr, desc=desc)
 
 
-def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, progress: bool = True) -> dict:
-    """Train IRRL under ``config`` into ``run_dir``; returns the run's summary."""
+def train_irrl(
+    config: IRRLConfig, run_dir: str | Path, resume: bool = False, progress: bool = True, wandb: bool = False
+) -> dict:
+    """Train IRRL under ``config`` into ``run_dir`` (``wandb``: its scalars to Weights & Biases too); returns the
+    run's summary."""
+    if wandb:
+        require_wandb()
     run_dir = Path(run_dir)
     device = resolve_device(config.device)
     checkpoint = check_run_dir(run_dir, resume)
@@ -193,7 +325,10 @@ def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, pr
         start_record = {"file": config.start_agent, "sha256": start.sha256, "fit_mse": loss, "fit_s": elapsed}
         (run_dir / "start_agent.json").write_text(json.dumps(start_record, indent=1) + "\n")
     (run_dir / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=1) + "\n")
-    curve = Curve(run_dir, f"IRRL on {problem.task.id} ({config.setting}, K={config.repeats})", rows, elapsed)
+    logs: list[ScalarLog] = [TensorBoardLog(run_dir)]
+    if wandb:
+        logs.append(WandbLog(run_dir, dataclasses.asdict(config)))
+    curve = Curve(run_dir, f"IRRL on {problem.task.id} ({config.setting}, K={config.repeats})", rows, elapsed, logs)
 
     def record(stats: dict[str, float]) -> None:
         val = validate(learner.act, problem, config.n_validation_states, config.validation_seed)
@@ -223,8 +358,7 @@ def train_irrl(config: IRRLConfig, run_dir: str | Path, resume: bool = False, pr
             record(stats)
             save()
             next_eval += config.eval_every_samples
-            noise = config.noise_std(learner.samples)
-            bar.set_postfix(val_Re=f"{100 * curve.rows[-1]['val_re']:.1f}%", noise=f"{noise:.3f}")
+            bar.set_postfix(curve.postfix(noise=f"{config.noise_std(learner.samples):.3f}"))
     bar.close()
     if curve.rows[-1]["samples"] != learner.samples:
         record(stats)

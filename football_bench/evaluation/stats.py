@@ -37,11 +37,11 @@ class PairedComparison:
 
 
 def mcnemar_exact(only_a: int, only_b: int) -> float:
-    """Two-sided exact McNemar p-value from the discordant counts."""
-    m = only_a + only_b
-    if m == 0:
-        return 1.0
-    return float(stats.binomtest(min(only_a, only_b), m, 0.5).pvalue)
+    """Two-sided exact McNemar p-value from the discordant counts (statsmodels' test; the concordant cells
+    do not enter it). Imported here: statsmodels takes a second to load, and only ``compare`` needs it."""
+    from statsmodels.stats.contingency_tables import mcnemar
+
+    return float(mcnemar(np.array([[0, only_a], [only_b, 0]]), exact=True).pvalue)
 
 
 def paired_comparison(a: np.ndarray, b: np.ndarray) -> PairedComparison:
