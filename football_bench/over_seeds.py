@@ -164,7 +164,7 @@ def plot_intervals(estimates: Mapping[str, Mapping[str, Estimate]], path: Path, 
     for ax in np.atleast_1d(axes):
         ax.tick_params(labelsize="medium")
         ax.set_xlim(-2, 102)
-    fig.suptitle(title, y=1.08 + 0.3 / len(names), fontsize="x-large")
+    fig.suptitle(title, y=1.0, va="bottom", fontsize="x-large")
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path

@@ -105,7 +105,7 @@ def test_baseline_run_is_evaluated_through_the_contract(algorithm, tmp_path):
     # SB3's logger wrote TensorBoard's event files: the validation points and SB3's own training values
     logged = scalars(run_dir / "tensorboard")
     assert [step for step, _ in logged["validation/Re"]] == [int(r[0]) for r in curve(run_dir)]
-    assert "validation/mean_reward" in logged and "train/n_updates" in logged, sorted(logged)
+    assert "validation/mean_reward" in logged and "train/learning_rate" in logged, sorted(logged)
     saved = torch.load(run_dir / "policy.pt", weights_only=True)
     assert saved["algorithm"] == algorithm and not any(k.startswith(CRITIC_PREFIXES) for k in saved["state_dict"])
     # the acting network alone acts exactly as the trained model does
