@@ -320,6 +320,49 @@ def _media(path: Path, report_path: Path, caption: str, alt: str) -> list[str]:
     return [f"![{alt}]({os.path.relpath(path, report_path.parent)})", "", f"*{caption}*", ""]
 
 
+def _against_baselines(
+    scores: dict[str, np.ndarray],
+    tasks: tuple[str, ...],
+    stem: str,
+    budget: Budget,
+    report_path: Path,
+    media_dir: Path,
+) -> list[str]:
+    """IRRL's probability of improvement over each baseline in ``scores`` on ``tasks``, and every algorithm's
+    performance profile there: the tables, the plots (``media_dir/<stem>_improvement.png``, ``..._profiles.png``)."""
+    ids = ", ".join(get_task(t).id for t in tasks)
+    baselines = [b for b in scores if b in BASELINES]
+    poi = {b: over_seeds.improvement(scores["irrl"], scores[b]) for b in baselines}
+    lines = [
+        f"Probability of improvement on {ids}: P(IRRL > baseline), the probability that an IRRL run beats a run "
+        "of the baseline on a task (ties count half), averaged over the tasks, with its stratified bootstrap "
+        "95 % interval; 0.5 is a tie.",
+        "",
+        "| IRRL against | P(IRRL > baseline) [95 %] | " + " | ".join(get_task(t).id for t in tasks) + " |",
+        "|---|---|" + "---|" * len(tasks),
+    ]
+    for b, (estimate, per_task) in poi.items():
+        lines.append(f"| {b} | {estimate.cell(1.0, '.2f')} | " + " | ".join(f"{p:.2f}" for p in per_task) + " |")
+    plot = over_seeds.plot_improvement(
+        {b: e for b, (e, _) in poi.items()}, "irrl", media_dir / f"{stem}_improvement.png", f"IRRL on {ids}"
+    )
+    caption = (
+        f"Probability that a run of IRRL beats a run of each baseline on a task, averaged over {ids} "
+        f"({budget.name} budget), with its stratified bootstrap 95 % interval; left of the dashed line the "
+        "baseline is the better."
+    )
+    lines += ["", *_media(plot, report_path, caption, f"probability of improvement on {ids}")]
+    curves = {a: over_seeds.profile(x) for a, x in scores.items()}
+    plot = over_seeds.plot_profiles(curves, media_dir / f"{stem}_profiles.png", f"Performance profiles on {ids}")
+    caption = (
+        f"Performance profiles on {ids} ({budget.name} budget): the fraction of all runs (seeds x tasks) whose Re "
+        "exceeds each threshold τ, with stratified bootstrap 95 % bands; a curve above another is better at "
+        "every threshold."
+    )
+    lines += _media(plot, report_path, caption, f"performance profiles on {ids}")
+    return lines
+
+
 def over_tasks(
     by_task: dict[str, dict[str, list[RunRecord]]], budget: Budget, report_path: Path, media_dir: Path
 ) -> list[str]:
@@ -361,37 +404,8 @@ def over_tasks(
             "line is the estimate, the bar its stratified bootstrap 95 % interval."
         )
         lines += ["", *_media(plot, report_path, caption, f"interval estimates on {ids}")]
-        baselines = [b for b in scores if b in BASELINES]
-        if i > 0 or "irrl" not in scores or not baselines:
-            continue
-        poi = {b: over_seeds.improvement(scores["irrl"], scores[b]) for b in baselines}
-        lines += [
-            f"Probability of improvement on {ids}: P(IRRL > baseline), the probability that an IRRL run beats a run "
-            "of the baseline on a task (ties count half), averaged over the tasks, with its stratified bootstrap "
-            "95 % interval; 0.5 is a tie.",
-            "",
-            "| IRRL against | P(IRRL > baseline) [95 %] | " + " | ".join(get_task(t).id for t in tasks) + " |",
-            "|---|---|" + "---|" * len(tasks),
-        ]
-        for b, (estimate, per_task) in poi.items():
-            lines.append(f"| {b} | {estimate.cell(1.0, '.2f')} | " + " | ".join(f"{p:.2f}" for p in per_task) + " |")
-        plot = over_seeds.plot_improvement(
-            {b: e for b, (e, _) in poi.items()}, "irrl", media_dir / f"{stem}_improvement.png", f"IRRL on {ids}"
-        )
-        caption = (
-            f"Probability that a run of IRRL beats a run of each baseline on a task, averaged over {ids} "
-            f"({budget.name} budget), with its stratified bootstrap 95 % interval; left of the dashed line the "
-            "baseline is the better."
-        )
-        lines += ["", *_media(plot, report_path, caption, f"probability of improvement on {ids}")]
-        curves = {a: over_seeds.profile(x) for a, x in scores.items()}
-        plot = over_seeds.plot_profiles(curves, media_dir / f"{stem}_profiles.png", f"Performance profiles on {ids}")
-        caption = (
-            f"Performance profiles on {ids} ({budget.name} budget): the fraction of all runs (seeds x tasks) whose Re "
-            "exceeds each threshold τ, with stratified bootstrap 95 % bands; a curve above another is better at "
-            "every threshold."
-        )
-        lines += _media(plot, report_path, caption, f"performance profiles on {ids}")
+        if i == 0 and "irrl" in scores and any(b in BASELINES for b in scores):
+            lines += _against_baselines(scores, tasks, stem, budget, report_path, media_dir)
     return lines
 
 
