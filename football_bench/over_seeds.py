@@ -13,7 +13,7 @@ puts its state back: the same runs give the same report, byte for byte.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -134,13 +134,18 @@ def _pyplot() -> ModuleType:
     return plt
 
 
-def _colors(names: list[str]) -> dict[str, tuple[float, float, float]]:
+Colors = Mapping[str, tuple[float, float, float]]
+
+
+def palette(names: Sequence[str]) -> dict[str, tuple[float, float, float]]:
+    """A colour for each name (seaborn's colour-blind palette, rliable's default): one algorithm, one colour,
+    in every plot given the same palette."""
     import seaborn as sns
 
     return dict(zip(names, sns.color_palette("colorblind", n_colors=len(names)), strict=True))
 
 
-def plot_intervals(estimates: Mapping[str, Mapping[str, Estimate]], path: Path, title: str) -> Path:
+def plot_intervals(estimates: Mapping[str, Mapping[str, Estimate]], colors: Colors, path: Path, title: str) -> Path:
     """IQM, mean and median of each algorithm with their intervals (rliable's interval plot), in percent."""
     from rliable import plot_utils
 
@@ -155,7 +160,7 @@ def plot_intervals(estimates: Mapping[str, Mapping[str, Estimate]], path: Path, 
         interval,
         metric_names=list(METRICS),
         algorithms=names,
-        colors=_colors(names),
+        colors=colors,
         xlabel=f"Re over training seeds and tasks [%] (bar: {100 * CONFIDENCE:.0f} % stratified bootstrap interval)",
         subfigure_width=4.0,
         row_height=0.55,
@@ -170,7 +175,7 @@ def plot_intervals(estimates: Mapping[str, Mapping[str, Estimate]], path: Path, 
     return path
 
 
-def plot_profiles(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], path: Path, title: str) -> Path:
+def plot_profiles(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], colors: Colors, path: Path, title: str) -> Path:
     """Performance profiles: the fraction of runs with Re above each threshold, with bootstrap bands."""
     from rliable import plot_utils
 
@@ -180,7 +185,7 @@ def plot_profiles(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], path: Pat
         {a: c[0] for a, c in curves.items()},
         100 * TAUS,
         performance_profile_cis={a: c[1] for a, c in curves.items()},
-        colors=_colors(list(curves)),
+        colors=colors,
         ax=ax,
         xlabel=r"Re threshold $\tau$ [%]",
         ylabel=r"fraction of runs with Re $> \tau$",
@@ -195,7 +200,7 @@ def plot_profiles(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], path: Pat
     return path
 
 
-def plot_improvement(estimates: Mapping[str, Estimate], reference: str, path: Path, title: str) -> Path:
+def plot_improvement(estimates: Mapping[str, Estimate], reference: str, colors: Colors, path: Path, title: str) -> Path:
     """P(reference > each other algorithm) with its interval (rliable's probability-of-improvement plot)."""
     from rliable import plot_utils
 
@@ -205,6 +210,7 @@ def plot_improvement(estimates: Mapping[str, Estimate], reference: str, path: Pa
         {f"{reference},{b}": e.point for b, e in estimates.items()},
         {f"{reference},{b}": np.array([e.low, e.high]) for b, e in estimates.items()},
         ax=ax,
+        colors=[colors[b] for b in estimates],
         xlabel=f"P({reference} > baseline): a run of {reference} beats a run of the baseline on a task",
         left_ylabel=reference,
         right_ylabel="baseline",

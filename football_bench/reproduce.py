@@ -343,8 +343,10 @@ def _against_baselines(
     ]
     for b, (estimate, per_task) in poi.items():
         lines.append(f"| {b} | {estimate.cell(1.0, '.2f')} | " + " | ".join(f"{p:.2f}" for p in per_task) + " |")
+    colors = over_seeds.palette(ALGORITHMS)
+    improvement = {b: e for b, (e, _) in poi.items()}
     plot = over_seeds.plot_improvement(
-        {b: e for b, (e, _) in poi.items()}, "irrl", media_dir / f"{stem}_improvement.png", f"IRRL on {ids}"
+        improvement, "irrl", colors, media_dir / f"{stem}_improvement.png", f"IRRL on {ids}"
     )
     caption = (
         f"Probability that a run of IRRL beats a run of each baseline on a task, averaged over {ids} "
@@ -353,7 +355,8 @@ def _against_baselines(
     )
     lines += ["", *_media(plot, report_path, caption, f"probability of improvement on {ids}")]
     curves = {a: over_seeds.profile(x) for a, x in scores.items()}
-    plot = over_seeds.plot_profiles(curves, media_dir / f"{stem}_profiles.png", f"Performance profiles on {ids}")
+    title = f"Performance profiles on {ids}"
+    plot = over_seeds.plot_profiles(curves, colors, media_dir / f"{stem}_profiles.png", title)
     caption = (
         f"Performance profiles on {ids} ({budget.name} budget): the fraction of all runs (seeds x tasks) whose Re "
         "exceeds each threshold τ, with stratified bootstrap 95 % bands; a curve above another is better at "
@@ -398,7 +401,8 @@ def over_tasks(
             cells = [f"**{a}**", f"{x.shape[0]} x {x.shape[1]}", *(estimates[a][m].cell() for m in over_seeds.METRICS)]
             lines.append("| " + " | ".join(cells) + " |")
         stem = f"reproduce_{budget.name}_{'-'.join(tasks)}"
-        plot = over_seeds.plot_intervals(estimates, media_dir / f"{stem}_intervals.png", f"Re on {ids}")
+        colors = over_seeds.palette(ALGORITHMS)
+        plot = over_seeds.plot_intervals(estimates, colors, media_dir / f"{stem}_intervals.png", f"Re on {ids}")
         caption = (
             f"IQM, mean and median of Re over the training seeds and tasks {ids} ({budget.name} budget): the black "
             "line is the estimate, the bar its stratified bootstrap 95 % interval."
