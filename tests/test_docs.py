@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 
+import imageio.v3 as iio
 import pytest
 
 from football_bench import results_doc
@@ -38,6 +39,12 @@ def test_reproduction_section_equals_its_runs(doc, tmp_path):
     out = REPO_ROOT / "results" / "reproduce-full"
     text = report(plan(budget, ALGORITHMS, tuple(TASKS)), budget, out, tmp_path / "results.md", tmp_path / "media")
     assert doc[doc.index(BEGIN) : doc.index(END) + len(END)] == text.rstrip("\n")
+    # rliable's pictures over every task: intervals, IRRL's probability of improvement, performance profiles
+    for kind in ("intervals", "improvement", "profiles"):
+        plot = tmp_path / "media" / f"reproduce_full_{'-'.join(TASKS)}_{kind}.png"
+        assert f"](media/{plot.name})" in text
+        image = iio.imread(plot)
+        assert image.shape[0] > 200 and image.std() > 0
 
 
 def test_every_number_in_a_table_is_generated(doc):
