@@ -302,6 +302,12 @@ def plot_curves(groups: dict[str, list[RunRecord]], ceiling: float | None, path:
     plt.close(fig)
 
 
+def _colors() -> over_seeds.Colors:
+    """One colour per algorithm in every rliable plot; the headline algorithms (IRRL and the baselines, in every
+    task's plots) take the palette's first, most distinct colours, IRRL's variants the rest."""
+    return over_seeds.palette(sorted(ALGORITHMS, key=lambda a: a.startswith("irrl-")))
+
+
 def _task_sets(by_task: dict[str, dict[str, list[RunRecord]]]) -> list[tuple[str, ...]]:
     """Every set of two or more tasks that some algorithm has finished runs on, the largest first."""
     covered = {tuple(t for t in by_task if a in by_task[t]) for a in ALGORITHMS}
@@ -343,7 +349,7 @@ def _against_baselines(
     ]
     for b, (estimate, per_task) in poi.items():
         lines.append(f"| {b} | {estimate.cell(1.0, '.2f')} | " + " | ".join(f"{p:.2f}" for p in per_task) + " |")
-    colors = over_seeds.palette(ALGORITHMS)
+    colors = _colors()
     improvement = {b: e for b, (e, _) in poi.items()}
     plot = over_seeds.plot_improvement(
         improvement, "irrl", colors, media_dir / f"{stem}_improvement.png", f"IRRL on {ids}"
@@ -401,7 +407,7 @@ def over_tasks(
             cells = [f"**{a}**", f"{x.shape[0]} x {x.shape[1]}", *(estimates[a][m].cell() for m in over_seeds.METRICS)]
             lines.append("| " + " | ".join(cells) + " |")
         stem = f"reproduce_{budget.name}_{'-'.join(tasks)}"
-        colors = over_seeds.palette(ALGORITHMS)
+        colors = _colors()
         plot = over_seeds.plot_intervals(estimates, colors, media_dir / f"{stem}_intervals.png", f"Re on {ids}")
         caption = (
             f"IQM, mean and median of Re over the training seeds and tasks {ids} ({budget.name} budget): the black "
