@@ -9,9 +9,11 @@ import sys
 
 import pytest
 
+from football_bench.algorithms.baselines import train_baseline
 from football_bench.algorithms.train import Curve, TensorBoardLog, format_summary, train_irrl
 from football_bench.cli import main
 from tests.events import scalars
+from tests.test_baselines import tiny
 from tests.test_irrl import tiny_pass_config
 
 
@@ -41,8 +43,8 @@ def test_wandb_asked_but_not_installed_is_a_clear_error(tmp_path, capsys, monkey
 
 
 @pytest.mark.slow
-def test_wandb_offline_run_holds_the_scalars_and_resumes(tmp_path, monkeypatch):
-    pytest.importorskip("wandb")
+def test_wandb_offline_runs_hold_the_scalars_and_resume(tmp_path, monkeypatch):
+    wandb = pytest.importorskip("wandb")
     for name in ("WANDB_CACHE_DIR", "WANDB_CONFIG_DIR", "WANDB_DATA_DIR"):
         monkeypatch.setenv(name, str(tmp_path / name.lower()))
     monkeypatch.setenv("WANDB_MODE", "offline")
@@ -50,6 +52,9 @@ def test_wandb_offline_run_holds_the_scalars_and_resumes(tmp_path, monkeypatch):
     run = tmp_path / "run"
     train_irrl(tiny_pass_config(total_samples=512), run, progress=False, wandb=True)
     train_irrl(tiny_pass_config(total_samples=1024), run, resume=True, progress=False, wandb=True)
+    baseline = tmp_path / "ppo"
+    train_baseline(tiny("ppo"), baseline, progress=False, wandb=True)
+    wandb.teardown()  # a finished run's records reach its file a moment later; at exit, or now
     run_id = (run / "wandb-id").read_text().strip()
     sessions = sorted((run / "wandb").glob("offline-run-*"))
     assert len(sessions) == 2 and all(s.name.endswith(f"-{run_id}") for s in sessions)  # one W&B run, resumed
@@ -58,3 +63,5 @@ def test_wandb_offline_run_holds_the_scalars_and_resumes(tmp_path, monkeypatch):
         data = records.read_bytes()
         assert b"validation/Re" in data and b"validation/mean_reward" in data
     assert scalars(run / "tensorboard")["validation/Re"][-1][0] == 1024  # TensorBoard's files beside
+    (session,) = (baseline / "wandb").glob("offline-run-*/run-*.wandb")
+    assert b"validation/Re" in session.read_bytes()
