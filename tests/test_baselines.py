@@ -63,7 +63,7 @@ def test_sb3_vec_env_is_the_native_vector_env():
     np.testing.assert_allclose(reward, native_reward, rtol=1e-6)
     assert done.all() and reward.dtype == np.float32
     np.testing.assert_array_equal(np.stack([i["terminal_observation"] for i in infos]), obs)
-    assert [i["is_success"] for i in infos] == list(native_info["is_success"])
+    assert [i["is_success"] for i in infos] == list(native_info["final_info"]["is_success"])
     with pytest.raises(RuntimeError, match="step_async"):
         ours.step_wait()
 

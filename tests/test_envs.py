@@ -1,7 +1,10 @@
-"""The gymnasium and dm_env adapters: the libraries' own checkers, determinism, vector env, info."""
+"""The gymnasium and dm_env adapters: the libraries' own checkers, determinism, info (the vector env:
+``tests/test_vector.py``)."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import unittest
 
 import gymnasium as gym
@@ -14,7 +17,6 @@ import football_bench  # noqa: F401  (registers the ids)
 from football_bench.envs import env_id as gym_id
 from football_bench.envs import gym_env
 from football_bench.envs.dm_env_env import KickDmEnv
-from football_bench.envs.gym_env import KickVectorEnv
 from football_bench.tasks import TASKS
 
 IDS = [gym_id(task) for task in TASKS.values()]
@@ -86,32 +88,6 @@ def test_reset_with_a_given_state():
         env.reset(options={"state": [0.0, -20.0, 0.0, 5.0, 0.0, -10.85, 1.2]})
 
 
-@pytest.mark.parametrize("env_id", IDS)
-def test_native_vector_env(env_id):
-    envs = gym.make_vec(env_id, num_envs=64, vectorization_mode="vector_entry_point")
-    assert isinstance(envs.unwrapped, KickVectorEnv)
-    obs, _ = envs.reset(seed=3)
-    assert obs.shape == (64, envs.single_observation_space.shape[0])
-    actions = envs.action_space.sample()
-    next_obs, reward, terminated, truncated, info = envs.step(actions)
-    assert reward.shape == (64,) and terminated.all() and not truncated.any()
-    np.testing.assert_array_equal(info["final_obs"], obs)
-    assert not np.array_equal(next_obs, obs)  # same-step autoreset: already the next states
-    np.testing.assert_allclose(sum(v for k, v in info.items() if k.startswith("reward_")), reward)
-    again = gym.make_vec(env_id, num_envs=64, vectorization_mode="vector_entry_point")
-    again.reset(seed=3)
-    np.testing.assert_array_equal(again.step(actions)[1], reward)
-
-
-def test_vector_env_rejects_bad_actions():
-    envs = gym.make_vec("football_bench/Pass-v0", num_envs=4, vectorization_mode="vector_entry_point")
-    envs.reset(seed=0)
-    bad = np.zeros((4, 6), dtype=np.float32)
-    bad[2, 5] = np.nan
-    with pytest.raises(ValueError, match=r"action\[2, 5\] is nan"):
-        envs.step(bad)
-
-
 class PassDmEnvTest(test_utils.EnvironmentTestMixin, unittest.TestCase):
     def make_object_under_test(self):
         return KickDmEnv("pass", seed=0)
@@ -166,3 +142,22 @@ def test_gym_render_rgb_array_list_is_the_whole_kick():
     last.reset(seed=2)
     last.step(kick)
     np.testing.assert_array_equal(last.render(), frames[-1])
+
+
+def test_the_adapters_are_exported():
+    """Every adapter from ``football_bench.envs``; dm_env's and SB3's load on first use."""
+    from football_bench import envs
+    from football_bench.envs import dm_env_env, sb3_vec_env
+
+    assert envs.KickDmEnv is dm_env_env.KickDmEnv and envs.KickSb3VecEnv is sb3_vec_env.KickSb3VecEnv
+    assert envs.KickEnv is gym_env.KickEnv and envs.KickVectorEnv is gym_env.KickVectorEnv
+    assert all(getattr(envs, name) is not None for name in envs.__all__)
+    with pytest.raises(AttributeError, match="no attribute 'KickEnvs'"):
+        envs.KickEnvs  # noqa: B018
+
+
+@pytest.mark.slow
+def test_importing_the_package_loads_neither_sb3_nor_dm_env():
+    code = "import sys, football_bench.envs; print(sorted({'stable_baselines3', 'dm_env', 'torch'} & set(sys.modules)))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

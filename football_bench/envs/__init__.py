@@ -1,11 +1,33 @@
-"""Thin adapters from the tasks to RL interfaces: gymnasium (single and vector) and dm_env."""
+"""Thin adapters from the tasks to RL interfaces: gymnasium (single and vector), dm_env and
+Stable-Baselines3's ``VecEnv``.
+
+``KickDmEnv`` and ``KickSb3VecEnv`` load on first use, so that importing the package (which
+registers the gymnasium ids) needs neither dm_env nor Stable-Baselines3.
+"""
 
 from __future__ import annotations
 
+import importlib
+from typing import TYPE_CHECKING
+
 import gymnasium as gym
 
-from football_bench.envs.gym_env import class_name
+from football_bench.envs.gym_env import KickEnv, KickVectorEnv, class_name
 from football_bench.tasks import Task, on_register
+
+if TYPE_CHECKING:
+    from football_bench.envs.dm_env_env import KickDmEnv
+    from football_bench.envs.sb3_vec_env import KickSb3VecEnv
+
+_LAZY = {"KickDmEnv": "football_bench.envs.dm_env_env", "KickSb3VecEnv": "football_bench.envs.sb3_vec_env"}
+
+__all__ = ["KickDmEnv", "KickEnv", "KickSb3VecEnv", "KickVectorEnv", "env_id", "register_envs"]
+
+
+def __getattr__(name: str) -> type:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def env_id(task: Task) -> str:

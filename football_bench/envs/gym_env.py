@@ -86,40 +86,166 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
         return env_frames(self.task, self.last_kick, self._shown, last_only=True)[0]
 
 
-class KickVectorEnv(gym.vector.VectorEnv):
-    """``num_envs`` kicks of a task flown in one engine call per ``step``.
+RENDER_TILES = 4
+"""Sub-environments a vector env's ``render()`` shows side by side: the first ones."""
 
-    Every sub-environment's episode ends at every step; with same-step autoreset the returned
-    observations are already the next states, the flown ones are in ``info["final_obs"]``,
-    and every other ``info`` entry is an array over the sub-environments.
+
+def with_masks(info: dict[str, Any], num_envs: int) -> dict[str, Any]:
+    """Gymnasium's vector ``info`` layout for entries that every sub-environment has: each ``key`` beside
+    a ``_key`` mask, all true (what ``VectorEnv._add_info`` builds, without its loop over the
+    sub-environments; ``tests/test_vector.py`` checks the two agree)."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        out[key] = with_masks(value, num_envs) if isinstance(value, dict) else value
+        out[f"_{key}"] = np.ones(num_envs, dtype=np.bool_)
+    return out
+
+
+def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
+    try:
+        return AutoresetMode(mode)
+    except ValueError:
+        choices = ", ".join(f"{m.name} ({m.value!r})" for m in AutoresetMode)
+        raise ValueError(f"autoreset_mode={mode!r}; choose one of {choices}.") from None
+
+
+class KickVectorEnv(gym.vector.VectorEnv):
+    """``num_envs`` kicks of a task flown in one engine call per ``step``; every sub-environment's
+    episode ends at every step.
+
+    ``autoreset_mode`` (``metadata["autoreset_mode"]``, Gymnasium's vector autoreset API):
+
+    - ``SAME_STEP`` (the default): a step returns the next states already, the flown ones in
+      ``info["final_obs"]`` and the kicks' ``info`` in ``info["final_info"]``. With one-step
+      episodes every step is a kick; the other modes spend every other step, or a ``reset()``,
+      on drawing the next states.
+    - ``NEXT_STEP``: a step returns the flown states with ``terminated``; the next step draws new
+      states (reward 0, not terminated, the actions ignored), as ``SyncVectorEnv`` does.
+    - ``DISABLED``: a step returns the flown states; call ``reset()`` (or
+      ``reset(options={"reset_mask": ended})``) before the next step.
+
+    Every ``info`` entry is an array over the sub-environments with its ``_key`` mask.
+    ``render_mode="rgb_array"``: ``render()`` tiles the last frames of the last kicks of the first
+    :data:`RENDER_TILES` sub-environments (before a kick, their take-off scenes).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {
+        "autoreset_mode": AutoresetMode.SAME_STEP,
+        "render_modes": ["rgb_array"],
+        "render_fps": 30,
+    }
 
-    def __init__(self, task: Task | str, num_envs: int = 1, engine: Engine | str = "fast") -> None:
+    def __init__(
+        self,
+        task: Task | str,
+        num_envs: int = 1,
+        engine: Engine | str = "fast",
+        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+        render_mode: str | None = None,
+    ) -> None:
         if num_envs < 1:
             raise ValueError(f"num_envs={num_envs} must be >= 1.")
         self.task = get_task(task) if isinstance(task, str) else task
         self.engine = self.task.engine(engine)
         self.num_envs = num_envs
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode={render_mode!r}; supported: {self.metadata['render_modes']} or None.")
+        self.render_mode = render_mode
         self.single_observation_space, self.single_action_space = _spaces(self.task)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self._states = np.zeros((num_envs, self.task.obs_dim))
+        self._states: np.ndarray | None = None
+        self._ended = np.zeros(num_envs, dtype=np.bool_)
+        self._kicks: list[dict[str, Any]] | None = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        """Draw every sub-environment's state, or with ``options={"reset_mask": mask}`` those where
+        ``mask`` (a bool array over the sub-environments) is true."""
         super().reset(seed=seed)
-        self._states = self.task.sample_states(self.np_random, self.num_envs)
+        mask = self._reset_mask(options)
+        if mask is None or self._states is None:
+            self._states = self.task.sample_states(self.np_random, self.num_envs)
+            self._ended[:] = False
+        else:
+            self._states[mask] = self.task.sample_states(self.np_random, int(mask.sum()))
+            self._ended[mask] = False
+        self._kicks = None
         return self._states.astype(np.float32), {}
 
+    def _reset_mask(self, options: dict[str, Any] | None) -> np.ndarray | None:
+        if not options or "reset_mask" not in options:
+            return None
+        mask = np.asarray(options["reset_mask"])
+        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
+            raise ValueError(
+                f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) with a true entry; "
+                f"got {mask.dtype} {mask.shape}."
+            )
+        left = self._ended & ~mask
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP and left.any() and not left.all():
+            raise ValueError(
+                "NEXT_STEP resets the sub-environments together (their one-step episodes end together): "
+                "reset_mask must hold every ended sub-environment or none."
+            )
+        return mask
+
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        outcome, _ = self.task.fly(self._states, actions, self.np_random, engine=self.engine)
+        if self._states is None:
+            raise RuntimeError(f"{self.task.id}: call reset() before step().")
+        if self._ended.any():
+            if self.autoreset_mode is AutoresetMode.DISABLED:
+                ended = np.flatnonzero(self._ended).tolist()
+                raise RuntimeError(
+                    f"{self.task.id}: autoreset is DISABLED and sub-environments {ended} ended; "
+                    "call reset() or reset(options={'reset_mask': ended}) before step()."
+                )
+            return self._autoreset()
+        flown = self._states
+        outcome, flight = self.task.fly(
+            flown, actions, self.np_random, engine=self.engine, record=self.render_mode is not None
+        )
         outcome = outcome.reshape(self.num_envs)
+        if self.render_mode is not None:
+            self._kicks = [
+                {
+                    "state": flown[i],
+                    "action": np.asarray(actions[i]),
+                    "outcome": outcome.reshape(self.num_envs, 1).row(i),
+                    "flight": flight.with_trajectories([flight.trajectories[i]]),
+                }
+                for i in range(min(self.num_envs, RENDER_TILES))
+            ]
         info: dict[str, Any] = outcome_info(outcome)
-        info["final_obs"] = self._states.astype(np.float32)
-        self._states = self.task.sample_states(self.np_random, self.num_envs)
-        ones = np.ones(self.num_envs, dtype=bool)
-        return self._states.astype(np.float32), outcome.reward.astype(np.float64), ones, ~ones, info
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            self._states = self.task.sample_states(self.np_random, self.num_envs)
+            info = {"final_obs": flown.astype(np.float32), "final_info": info}
+        else:
+            self._ended[:] = True
+        ones = np.ones(self.num_envs, dtype=np.bool_)
+        obs = self._states.astype(np.float32)
+        return obs, outcome.reward.astype(np.float64), ones, ~ones, with_masks(info, self.num_envs)
+
+    def _autoreset(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """NEXT_STEP's step after a kick: new states for the ended sub-environments, nothing flown."""
+        self.reset(options={"reset_mask": self._ended.copy()})
+        none = np.zeros(self.num_envs, dtype=np.bool_)
+        return self._states.astype(np.float32), np.zeros(self.num_envs), none, none.copy(), {}
+
+    def render(self) -> np.ndarray | None:
+        """The last frames of the first sub-environments' last kicks, tiled (see the class)."""
+        if self.render_mode is None:
+            return None
+        from football_bench.render import env_frames, montage  # the renderer needs off-screen GL (EGL/OSMesa)
+
+        if self._states is None:
+            raise RuntimeError(f"{self.task.id}: call reset() before render().")
+        if self._kicks is None:
+            frames = [env_frames(self.task, None, s) for s in self._states[:RENDER_TILES]]
+        else:
+            frames = [env_frames(self.task, kick, kick["state"], last_only=True) for kick in self._kicks]
+        return montage(frames)[0]
 
 
 def class_name(task: Task, kind: str = "Env") -> str:
@@ -143,8 +269,14 @@ def vector_env_class(name: str) -> type[KickVectorEnv]:
     """The natively vectorized gymnasium class of the task ``name``."""
     task = get_task(name)
 
-    def __init__(self: KickVectorEnv, num_envs: int = 1, engine: Engine | str = "fast") -> None:
-        KickVectorEnv.__init__(self, task, num_envs, engine)
+    def __init__(
+        self: KickVectorEnv,
+        num_envs: int = 1,
+        engine: Engine | str = "fast",
+        autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP,
+        render_mode: str | None = None,
+    ) -> None:
+        KickVectorEnv.__init__(self, task, num_envs, engine, autoreset_mode, render_mode)
 
     doc = f"""``{task.id}`` natively vectorized (``gym.make_vec("football_bench/{task.id}", n)``)."""
     attrs = {"__init__": __init__, "__doc__": doc, "__module__": __name__}

@@ -1,7 +1,7 @@
 """Stable-Baselines3's ``VecEnv`` over the native vector env: one engine call per step for all sub-envs.
 
 SB3 does not take gymnasium's ``VectorEnv``; this adapter forwards ``KickVectorEnv`` as it is
-(same-step autoreset; the flown states go to ``info["terminal_observation"]``, as SB3 expects).
+(same-step autoreset, as SB3 expects: the flown states go to ``info["terminal_observation"]``).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ class KickSb3VecEnv(VecEnv):
         self._actions = None
         infos = [
             {"terminal_observation": final, "is_success": bool(ok), "TimeLimit.truncated": False}
-            for final, ok in zip(info["final_obs"], info["is_success"], strict=True)
+            for final, ok in zip(info["final_obs"], info["final_info"]["is_success"], strict=True)
         ]
         return obs, reward.astype(np.float32), terminated, infos
 
