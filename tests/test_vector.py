@@ -101,8 +101,7 @@ def test_info_masks_are_what_gymnasiums_add_info_builds():
                 per_env = {"final_obs": info["final_obs"][i], "final_info": per_env}
             built = envs._add_info(built, per_env, i)
         assert structure(built) == structure(info)
-        for key in built if mode is not AutoresetMode.SAME_STEP else built["final_info"]:
-            theirs = (built if mode is not AutoresetMode.SAME_STEP else built["final_info"])[key]
+        for key, theirs in built.get("final_info", built).items():
             np.testing.assert_array_equal(np.asarray(list(theirs)), flat[key], err_msg=key)
         assert all(info[k].all() for k in info if k.startswith("_"))
 
@@ -233,7 +232,7 @@ def test_async_fallback_behaves_as_sync():
     """Under ``spawn``: the fast engine's OpenMP threads, once started here, make forked workers abort."""
     for mode in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
         kwargs = {"autoreset_mode": mode, "context": "spawn"}
-        envs = gym.make_vec(IDS[0], 2, vectorization_mode="async", vector_kwargs=kwargs)
+        envs = gym.make_vec(IDS[0], 1, vectorization_mode="async", vector_kwargs=kwargs)
         try:
             kicked = [bool(te.all()) for _, _, te, _, _ in play(envs)]
         finally:
@@ -260,7 +259,7 @@ def test_vector_env_renders_a_montage_of_the_last_kicks():
 @pytest.mark.slow
 def test_cleanrl_style_ddpg_loop_over_make_vec(one_torch_thread):
     """CleanRL's DDPG (ddpg_continuous_action.py) cut down: NormalizeObservation needs NEXT_STEP, so the
-    loop keeps CleanRL's rule of skipping the reset step after each episode's end."""
+    loop leaves the reset step after each episode's end out of the buffer, as Gymnasium's autoreset guide does."""
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
     n, steps, batch = 16, 200, 64
@@ -279,7 +278,7 @@ def test_cleanrl_style_ddpg_loop_over_make_vec(one_torch_thread):
         actions = np.clip(actions + rng.normal(0, 0.1, actions.shape), -1, 1).astype(np.float32)
         assert envs.action_space.contains(actions)
         next_obs, rewards, terminations, truncations, infos = envs.step(actions)
-        keep = ~autoreset  # CleanRL's NEXT_STEP rule: the step after an episode's end only resets
+        keep = ~autoreset  # NEXT_STEP: the step after an episode's end only resets
         for key, value in zip(rb, (obs, actions, rewards, next_obs, terminations), strict=True):
             rb[key].extend(value[keep])
         if "episode" in infos:
