@@ -241,7 +241,12 @@ def test_async_fallback_behaves_as_sync():
 
 
 @pytest.mark.slow
-def test_vector_env_renders_a_montage_of_the_last_kicks():
+def test_vector_env_renders_a_montage_of_the_last_kicks(monkeypatch):
+    from football_bench.render import SceneRenderer
+
+    drawn = []
+    frame = SceneRenderer.frame
+    monkeypatch.setattr(SceneRenderer, "frame", lambda self, *a, **kw: drawn.append(1) or frame(self, *a, **kw))
     envs = native(n=RENDER_TILES + 1, render_mode="rgb_array")
     assert native().render() is None
     with pytest.raises(ValueError, match="render_mode='human'"):
@@ -252,6 +257,8 @@ def test_vector_env_renders_a_montage_of_the_last_kicks():
     envs.step(envs.action_space.sample())
     after = envs.render()
     assert after.shape == before.shape and not np.array_equal(after, before)
+    np.testing.assert_array_equal(envs.render(), after)
+    assert len(drawn) == 2 * RENDER_TILES  # one frame per tile and step, none for the repeated call
     tiles = [after[r * 480 : (r + 1) * 480, c * 640 : (c + 1) * 640] for r in (0, 1) for c in (0, 1)]
     assert all(t.std() > 5 for t in tiles) and not np.array_equal(tiles[0], tiles[1])
 

@@ -159,6 +159,8 @@ class KickVectorEnv(gym.vector.VectorEnv):
         self._states: np.ndarray | None = None
         self._ended = np.zeros(num_envs, dtype=np.bool_)
         self._kicks: list[dict[str, Any]] | None = None
+        self._picture: np.ndarray | None = None
+        """The last ``render()``, kept until the next step or reset."""
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         """Draw every sub-environment's state, or with ``options={"reset_mask": mask}`` those where
@@ -171,7 +173,7 @@ class KickVectorEnv(gym.vector.VectorEnv):
         else:
             self._states[mask] = self.task.sample_states(self.np_random, int(mask.sum()))
             self._ended[mask] = False
-        self._kicks = None
+        self._kicks = self._picture = None
         return self._states.astype(np.float32), {}
 
     def _reset_mask(self, options: dict[str, Any] | None) -> np.ndarray | None:
@@ -208,6 +210,7 @@ class KickVectorEnv(gym.vector.VectorEnv):
         )
         outcome = outcome.reshape(self.num_envs)
         if self.render_mode is not None:
+            self._picture = None
             self._kicks = [
                 {
                     "state": flown[i],
@@ -234,18 +237,21 @@ class KickVectorEnv(gym.vector.VectorEnv):
         return self._states.astype(np.float32), np.zeros(self.num_envs), none, none.copy(), {}
 
     def render(self) -> np.ndarray | None:
-        """The last frames of the first sub-environments' last kicks, tiled (see the class)."""
+        """The last frames of the first sub-environments' last kicks, tiled (see the class); drawn once
+        per step."""
         if self.render_mode is None:
             return None
         from football_bench.render import env_frames, montage  # the renderer needs off-screen GL (EGL/OSMesa)
 
         if self._states is None:
             raise RuntimeError(f"{self.task.id}: call reset() before render().")
-        if self._kicks is None:
-            frames = [env_frames(self.task, None, s) for s in self._states[:RENDER_TILES]]
-        else:
-            frames = [env_frames(self.task, kick, kick["state"], last_only=True) for kick in self._kicks]
-        return montage(frames)[0]
+        if self._picture is None:
+            if self._kicks is None:
+                frames = [env_frames(self.task, None, s) for s in self._states[:RENDER_TILES]]
+            else:
+                frames = [env_frames(self.task, kick, kick["state"], last_only=True) for kick in self._kicks]
+            self._picture = montage(frames)[0]
+        return self._picture
 
 
 def class_name(task: Task, kind: str = "Env") -> str:
