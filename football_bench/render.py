@@ -138,6 +138,33 @@ def kicks_from_outcome(
     return kicks
 
 
+def pose_scene(
+    task: Task,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    state: np.ndarray,
+    ball_m: np.ndarray,
+    t_s: float,
+    end_m: np.ndarray,
+    quat: np.ndarray | None = None,
+) -> None:
+    """Pose the task's moving bodies in its scene (``model``, ``data``) for ``state`` at flight time ``t_s`` of a
+    flight that ends at ``end_m``, and put the ball centre at ``ball_m`` (orientation ``quat``, else upright)."""
+    for body, pose in task.scene_poses(state, t_s, end_m).items():
+        body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        if body_id < 0 or model.body_mocapid[body_id] < 0:
+            raise ValueError(
+                f"{task.id} poses the body {body!r}, which is no mocap body of its scene "
+                f'{task.scene_xml.name}; give the scene that body (mocap="true") or pose another.'
+            )
+        mocap = int(model.body_mocapid[body_id])
+        data.mocap_pos[mocap], data.mocap_quat[mocap] = pose.pos, pose.quat
+    ball_qpos = model.jnt_qposadr[model.body(K.BALL_BODY).jntadr[0]]
+    data.qpos[ball_qpos : ball_qpos + 3] = ball_m
+    data.qpos[ball_qpos + 3 : ball_qpos + 7] = [1, 0, 0, 0] if quat is None else quat
+    mujoco.mj_forward(model, data)
+
+
 class SceneRenderer:
     """Draws one task's scene at ``width`` x ``height`` pixels."""
 
@@ -148,34 +175,15 @@ class SceneRenderer:
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, height)
         self.data = mujoco.MjData(self.model)
         self.renderer, self.backend = _open_renderer(self.model, width, height)
-        ball = self.model.body(K.BALL_BODY)
-        self._ball_qpos = self.model.jnt_qposadr[ball.jntadr[0]]
 
     def close(self) -> None:
         self.renderer.close()
 
-    def _mocap(self, body: str) -> int:
-        """The mocap index of the scene's body ``body``, or a ``ValueError`` saying the scene lacks it."""
-        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
-        if body_id < 0 or self.model.body_mocapid[body_id] < 0:
-            raise ValueError(
-                f"{self.task.id} poses the body {body!r}, which is no mocap body of its scene "
-                f'{self.task.scene_xml.name}; give the scene that body (mocap="true") or pose another.'
-            )
-        return int(self.model.body_mocapid[body_id])
-
     def place(
         self, state: np.ndarray, ball_m: np.ndarray, t_s: float, end_m: np.ndarray, quat: np.ndarray | None = None
     ) -> None:
-        """Pose the task's moving bodies for ``state`` at flight time ``t_s`` of a flight that ends at ``end_m``,
-        and put the ball centre at ``ball_m``."""
-        d = self.data
-        for body, pose in self.task.scene_poses(state, t_s, end_m).items():
-            mocap = self._mocap(body)
-            d.mocap_pos[mocap], d.mocap_quat[mocap] = pose.pos, pose.quat
-        d.qpos[self._ball_qpos : self._ball_qpos + 3] = ball_m
-        d.qpos[self._ball_qpos + 3 : self._ball_qpos + 7] = [1, 0, 0, 0] if quat is None else quat
-        mujoco.mj_forward(self.model, d)
+        """:func:`pose_scene` on this renderer's scene."""
+        pose_scene(self.task, self.model, self.data, state, ball_m, t_s, end_m, quat)
 
     def frame(self, camera: Camera, trail: np.ndarray | None = None) -> np.ndarray:
         cam = mujoco.MjvCamera()

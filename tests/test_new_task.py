@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 
 from football_bench import constants as K
 from football_bench import leaderboard as lb
+from football_bench import suite
 from football_bench.cli import main
 from football_bench.envs import gym_env
 from football_bench.evaluation import evaluate, read_result, task_spec, write_result
@@ -158,6 +159,16 @@ def test_gymnasium_makes_and_checks_it(task):
     vec = gym.make_vec("football_bench/Target-v0", 8, vectorization_mode="vector_entry_point")
     vec.reset(seed=0)
     assert vec.step(vec.action_space.sample())[1].shape == (8,)
+
+
+def test_the_dm_control_suite_loads_it(task):
+    assert suite.ALL_TASKS[-1] == "Target-v0"
+    env = suite.load("Target-v0", task_kwargs={"random": 0})
+    state = np.array(list(env.reset().observation.values()))
+    assert env.physics.moving_bodies() == ("target",) and env.physics.pose("target").pos == (*state[3:5], 0.0)
+    last = env.step(lob(state[None])[0].astype(np.float32))
+    end = env.physics.ball_position()
+    assert last.reward == -np.linalg.norm(end[:2] - state[3:5]) and abs(end[2]) < 1e-9  # landed on the ground
 
 
 def test_evaluation_command_line_and_leaderboard_take_it(task, tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""Thin adapters from the tasks to RL interfaces: gymnasium (single and vector) and dm_env."""
+"""Thin adapters from the tasks to RL interfaces: gymnasium (single and vector), dm_env and dm_control."""
 
 from __future__ import annotations
 

@@ -11,6 +11,11 @@ from football_bench.physics import Engine
 from football_bench.tasks import ACTION_DIM, Task, get_task
 
 
+def kick_spec() -> specs.BoundedArray:
+    """The action of every task: a normalized kick (``football_bench.tasks.action_to_kick``)."""
+    return specs.BoundedArray((ACTION_DIM,), np.float32, -1.0, 1.0, name="kick")
+
+
 class KickDmEnv(dm_env.Environment):
     """``reset()`` draws a take-off state (FIRST); ``step(a)`` flies the kick and returns the LAST
     time step with the reward and discount 0. A ``step`` after LAST starts a new episode, as
@@ -46,7 +51,7 @@ class KickDmEnv(dm_env.Environment):
         )
 
     def action_spec(self) -> specs.BoundedArray:
-        return specs.BoundedArray((ACTION_DIM,), np.float32, -1.0, 1.0, name="kick")
+        return kick_spec()
 
     def reward_spec(self) -> specs.Array:
         return specs.Array((), np.float64, name="reward")

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from football_bench.physics import Engine, FlightParams, FlightResult, make_engine
+from football_bench.physics import Engine, FlightParams, FlightResult, Kicks, make_engine
 from football_bench.tasks.action import action_to_kick, kick_to_action, mirror_actions
 from football_bench.tasks.xp import Array, Flights, Params, array_namespace, is_tensor
 
@@ -292,6 +292,24 @@ class Task(ABC):
         """An engine by name (built once per process, on this task's scene for MuJoCo) or as given."""
         return _engine(engine, self.scene_xml) if isinstance(engine, str) else engine
 
+    def kicks(
+        self, states: np.ndarray, actions: np.ndarray, rng: np.random.Generator, repeats: int = 1
+    ) -> tuple[np.ndarray, Kicks]:
+        """What :meth:`fly` hands the engine: every (state, action) pair ``repeats`` times (pair-major) as a
+        kick with fresh physical parameters drawn from ``rng`` and the task's planes; and the states, repeated
+        to match (what :meth:`outcome` takes with the flights)."""
+        s = self.check_states(states)
+        vel, spin = action_to_kick(actions)
+        if vel.shape[0] != s.shape[0]:
+            raise ValueError(f"{vel.shape[0]} actions for {s.shape[0]} states; pass one action per state.")
+        if repeats < 1:
+            raise ValueError(f"repeats={repeats} must be >= 1.")
+        s_rep = np.repeat(s, repeats, axis=0)
+        params = FlightParams.sample(rng, s_rep.shape[0])
+        planes_y, stops = self.planes(s_rep)
+        vel_rep, spin_rep = np.repeat(vel, repeats, axis=0), np.repeat(spin, repeats, axis=0)
+        return s_rep, Kicks.make(s_rep[:, 0:3], vel_rep, spin_rep, params, planes_y, stops)
+
     def fly(
         self,
         states: np.ndarray,
@@ -307,26 +325,9 @@ class Task(ABC):
         events, end points, flight times, unit time costs, deltas, parameters) and the raw
         flights (``n * repeats`` rows, pair-major). Parameters are drawn from ``rng``.
         """
-        s = self.check_states(states)
-        vel, spin = action_to_kick(actions)
-        if vel.shape[0] != s.shape[0]:
-            raise ValueError(f"{vel.shape[0]} actions for {s.shape[0]} states; pass one action per state.")
-        if repeats < 1:
-            raise ValueError(f"repeats={repeats} must be >= 1.")
-        n = s.shape[0]
-        s_rep = np.repeat(s, repeats, axis=0)
-        params = FlightParams.sample(rng, n * repeats)
-        planes_y, stops = self.planes(s_rep)
-        result = self.engine(engine).fly(
-            s_rep[:, 0:3],
-            np.repeat(vel, repeats, axis=0),
-            np.repeat(spin, repeats, axis=0),
-            params,
-            planes_y_m=planes_y,
-            plane_stops=stops,
-            record=record,
-        )
-        return self.outcome(s_rep, result, params).reshape(n, repeats), result
+        s_rep, kicks = self.kicks(states, actions, rng, repeats)
+        result = self.engine(engine).fly_kicks(kicks, record)
+        return self.outcome(s_rep, result, kicks.params).reshape(len(kicks) // repeats, repeats), result
 
     def fly_tensors(
         self,
