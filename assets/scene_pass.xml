@@ -13,12 +13,12 @@
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.72 0.92" rgb2="0.92 0.95 1.0" width="512" height="512"/>
     <model name="pitch" file="pitch.xml"/>
     <model name="runner" file="runner.xml"/>
-    <model name="ball" file="ball.xml"/>
   </asset>
   <worldbody>
     <light name="sun" pos="20 -30 60" dir="-0.3 0.5 -1" directional="true" castshadow="true" diffuse="0.7 0.7 0.7"/>
     <frame><attach model="pitch" body="pitch" prefix="pitch/"/></frame>
     <frame><attach model="runner" body="runner" prefix="runner/"/></frame>
-    <frame><attach model="ball" body="ball" prefix="ball/"/></frame>
   </worldbody>
+  <!-- The ball without a prefix: its body is "ball", as dm_control users look it up. -->
+  <include file="ball.xml"/>
 </mujoco>

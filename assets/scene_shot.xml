@@ -15,13 +15,13 @@
     <model name="pitch" file="pitch.xml"/>
     <model name="goal" file="goal.xml"/>
     <model name="keeper" file="keeper.xml"/>
-    <model name="ball" file="ball.xml"/>
   </asset>
   <worldbody>
     <light name="sun" pos="20 -30 60" dir="-0.3 0.5 -1" directional="true" castshadow="true" diffuse="0.7 0.7 0.7"/>
     <frame pos="0 -52.5 0"><attach model="pitch" body="pitch" prefix="pitch/"/></frame>
     <frame><attach model="goal" body="goal" prefix="goal/"/></frame>
     <frame pos="0 0 1.0"><attach model="keeper" body="keeper" prefix="keeper/"/></frame>
-    <frame pos="0 -20 0"><attach model="ball" body="ball" prefix="ball/"/></frame>
   </worldbody>
+  <!-- The ball without a prefix: its body is "ball", as dm_control users look it up. -->
+  <include file="ball.xml"/>
 </mujoco>

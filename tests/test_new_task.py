@@ -38,15 +38,14 @@ from football_bench.tasks import (
 SUCCESS_M = 3.0
 SCENE = f"""<mujoco model="scene_target">
   <option timestep="0.02" integrator="RK4" gravity="0 0 -9.81" density="0" viscosity="0"/>
-  <asset><model name="ball" file="{K.BALL_XML}"/></asset>
   <worldbody>
     <light pos="0 0 30" dir="0 0 -1" directional="true"/>
     <geom name="ground" type="plane" size="60 60 0.1" rgba="0.22 0.5 0.22 1"/>
     <body name="target" mocap="true">
       <geom type="cylinder" size="{SUCCESS_M} 0.01" rgba="1 0.2 0.2 1" contype="0" conaffinity="0"/>
     </body>
-    <frame><attach model="ball" body="ball" prefix="ball/"/></frame>
   </worldbody>
+  <include file="{K.BALL_XML}"/>
 </mujoco>
 """
 
@@ -204,7 +203,7 @@ def test_the_renderer_poses_its_scene(task, monkeypatch):
     state = task.reliability_states()[1]
     renderer.place(state, np.array([0.0, 0.0, 0.11]), 0.0, state[:3])
     np.testing.assert_allclose(renderer.data.xpos[renderer.model.body("target").id], [0.0, 20.0, 0.0])
-    monkeypatch.setattr(task, "scene_poses", lambda *args: {"ball/ball": Pose((0.0, 0.0, 1.0))})
-    with pytest.raises(ValueError, match="poses the body 'ball/ball', which is no mocap body of its scene"):
+    monkeypatch.setattr(task, "scene_poses", lambda *args: {"ball": Pose((0.0, 0.0, 1.0))})
+    with pytest.raises(ValueError, match="poses the body 'ball', which is no mocap body of its scene"):
         renderer.place(state, state[:3], 0.0, state[:3])
     renderer.close()
