@@ -1,5 +1,5 @@
-"""Thin adapters from the tasks to RL interfaces: gymnasium (single and vector), dm_env and
-Stable-Baselines3's ``VecEnv``.
+"""Thin adapters from the tasks to RL interfaces: gymnasium (single and vector), dm_env, dm_control
+(``football_bench.suite``) and Stable-Baselines3's ``VecEnv``.
 
 ``KickDmEnv`` and ``KickSb3VecEnv`` load on first use, so that importing the package (which
 registers the gymnasium ids) needs neither dm_env nor Stable-Baselines3.
