@@ -73,6 +73,8 @@ def reliability_plot(task: Task, result: Result, path: Path) -> Path:
         ax.scatter(*view.points[success].T, s=6, c=OK, alpha=0.6)
         _draw(ax, task.outlines(states[i]))
         ax.set_aspect("equal")
+        ax.set_xlabel(view.xlabel)
+        ax.set_ylabel(view.ylabel)
         ax.set_title(f"{labels[i]}: {100 * success.mean():.1f} %", fontsize=9)
     fig.suptitle(f"{task.id}: {result.doc['agent']['name']}, {n_flights} flights of one kick per state")
     fig.tight_layout()

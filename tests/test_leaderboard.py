@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import base64
 import copy
+import hashlib
 import json
+import re
+import shutil
+from pathlib import Path
+from urllib.parse import unquote
 
 import numpy as np
 import pytest
@@ -11,11 +17,13 @@ from cryptography.hazmat.primitives.asymmetric.ed25519 import Ed25519PrivateKey
 
 import football_bench
 from football_bench import leaderboard as lb
+from football_bench.constants import REPO_ROOT
 from football_bench.evaluation import ResultFileError, read_result, write_result
 from football_bench.evaluation.harness import metrics_from_outcomes
 from football_bench.evaluation.protocol import N_RELIABILITY_FLIGHTS, Seed
 from football_bench.evaluation.signing import check_signature, committed_public_key, sign, write_public_key
-from football_bench.tasks import kick_to_action
+from football_bench.provenance import Provenances
+from football_bench.tasks import TASKS, kick_to_action
 from tests.browser import chromium, column, console_errors, needs_chromium
 
 BIG_SEED = 2**90 + 7
@@ -112,11 +120,13 @@ def test_build_twice_gives_the_same_bytes(chip_doc, root, tmp_path):
     write_result(chip_doc, root / "entries" / "chip" / "chipper.self.json")
     media = tmp_path / "media"
     media.mkdir()
-    (media / "kick.png").write_bytes(b"\x89PNG fake")
+    for name in ("chipper_chip_landing.png", "kick.png"):
+        (media / name).write_bytes(b"\x89PNG fake")
     first = [p.read_bytes() for p in lb.build(root, media)]
     second = [p.read_bytes() for p in lb.build(root, media)]
     assert first == second
-    assert (root / "site" / "media" / "kick.png").exists()
+    assert [p.name for p in (root / "site" / "media").iterdir()] == ["chipper_chip_landing.png"]  # captioned only
+    assert "<figcaption>Where the 1,000 test kicks of chipper on Chip-v0 ended" in first[1].decode()
 
 
 def test_verify_records_a_signed_verified_entry(root, tmp_path, monkeypatch, capsys):
@@ -145,6 +155,59 @@ def test_verify_records_a_signed_verified_entry(root, tmp_path, monkeypatch, cap
     assert [e.doc["agent"]["name"] for e in lb.entries(root)] == ["chipper"]
 
 
+def test_model_based_entries_are_reference_lines_not_ranked(chip_doc, root):
+    write_result(chip_doc, root / "entries" / "chip" / "chipper.self.json")
+    planner = variant(chip_doc, "ceiling", 990)
+    planner["agent"]["category"] = "model-based"
+    write_result(planner, root / "entries" / "chip" / "ceiling.self.json")
+    (board,) = lb.boards(root)
+    assert [(verified, [r.doc["agent"]["name"] for r in rows]) for verified, rows in board.tables] == [
+        (False, ["chipper"])
+    ]
+    markdown = lb.build_markdown(root, [board])
+    references = markdown[markdown.index("## Chip-v0 — reference lines (not ranked)") :]
+    assert "| ceiling (model-based ceiling, self-reported) | 99.0 [" in references
+    assert "| paper: IRRL | 97.7 | 99.3 | — | — | the paper's reported figures" in references
+    site = lb.build_site(root, root / "no-media", [board])
+    assert 'id="chip-reference"' in site and "paper: IRRL: Re 97.7 %" in site  # the chart's legend
+    assert site.count('class="bar"') == 1  # only the ranked entry has a bar
+
+
+def test_provenance_follows_the_weights_to_their_training_run(tmp_path):
+    repo = tmp_path / "repo"
+    (repo / "agents" / "weights").mkdir(parents=True)
+    (repo / "agents" / "mine.py").write_text("# an agent\n")
+    (repo / "agents" / "weights" / "mine.pt").write_bytes(b"weights")
+    runs = repo / "results" / "reproduce-full" / "runs"
+    weights_sha = hashlib.sha256(b"weights").hexdigest()
+    for seed, sha in ((0, "0" * 64), (1, weights_sha), (2, "2" * 64)):
+        run = runs / f"mine-seed{seed}"
+        run.mkdir(parents=True)
+        config = {"task": "chip", "seed": seed, "total_samples": 1000, "time_budget_s": 60.0, "hidden": [8]}
+        (run / "config.json").write_text(json.dumps(config))
+        (run / "result.json").write_text(json.dumps({"agent": {"sha256": sha}, "run": {"cpu": "Z80", "cpu_count": 1}}))
+        (run / "summary.json").write_text(json.dumps({"samples": 1024, "wall_time_s": 30.0}))
+    other = runs / "other-seed0"
+    other.mkdir()
+    (other / "config.json").write_text(json.dumps({"task": "chip", "seed": 3, "total_samples": 5}))
+    provs = Provenances(repo)
+    entry = tmp_path / "e.json"
+    doc = {"agent": {"file": "agents/mine.py", "sha256": hashlib.sha256(b"# an agent\n").hexdigest()}}
+    p = provs.of(doc, entry)
+    assert (p.agent_file, p.agent_changed, p.weights, p.commit) == (
+        "agents/mine.py",
+        False,
+        "agents/weights/mine.pt",
+        None,
+    )
+    assert p.run.folder == "results/reproduce-full/runs/mine-seed1" and p.run.seed == 1 and p.run.seeds == (0, 1, 2)
+    assert (p.run.total_samples, p.run.samples, p.run.hardware) == (1000, 1024, "Z80, 1 CPUs")
+    assert provs.of({"agent": {**doc["agent"], "sha256": "f" * 64}}, entry).agent_changed
+    for outside in ("../repo/agents/mine.py/..", "/etc/passwd", "../../etc/passwd", "agents", None, 7):
+        p = provs.of({"agent": {"file": outside, "sha256": None}}, entry)
+        assert (p.agent_file, p.weights, p.run) == (None, None, None), outside
+
+
 @needs_chromium
 def test_site_in_headless_chromium(chip_doc, root, tmp_path):
     from selenium.webdriver.common.by import By
@@ -165,6 +228,78 @@ def test_site_in_headless_chromium(chip_doc, root, tmp_path):
         assert column(driver, "#chip-self", 1) == sorted(names, reverse=True)
         driver.find_elements(By.CSS_SELECTOR, "#chip-self th")[3].click()  # Re, ascending
         assert column(driver, "#chip-self", 1) == ["alpha", "bravo", "charlie", "delta"]
+        assert console_errors(driver) == []
+    finally:
+        driver.quit()
+
+
+def _screenshot(driver, path: Path, width: int, height: int) -> None:
+    """The page's top ``height`` pixels at ``width`` CSS pixels, as a PNG file."""
+    shot = driver.execute_cdp_cmd(
+        "Page.captureScreenshot",
+        {
+            "format": "png",
+            "captureBeyondViewport": True,
+            "clip": {"x": 0, "y": 0, "width": width, "height": height, "scale": 1},
+        },
+    )
+    path.write_bytes(base64.b64decode(shot["data"]))
+
+
+@pytest.mark.slow
+@needs_chromium
+def test_the_committed_board_on_a_phone_and_a_desktop(tmp_path):
+    """The page of the repository's entries at 390 and 1400 px: no sideways scrolling, the task selector
+    switches the tables, planners only among the references, every figure captioned and loaded, every
+    link to a file of the repository; the screenshots are kept in docs/media."""
+    from selenium.webdriver.common.by import By
+
+    site = tmp_path / "site"
+    (site / "media").mkdir(parents=True)
+    page = lb.build_site()
+    (site / "index.html").write_text(page)
+    for image in re.findall(r'<img src="media/([^"]+)"', page):
+        shutil.copyfile(REPO_ROOT / "docs" / "media" / image, site / "media" / image)
+    for href in re.findall(r'<a href="([^"]+)"', page):
+        assert (lb.LEADERBOARD_DIR / "site" / unquote(href)).resolve().is_file(), href
+    driver = chromium(tmp_path / "profile")
+    try:
+        driver.get((site / "index.html").as_uri())
+        tabs = driver.find_elements(By.CSS_SELECTOR, "nav.tasks button")
+        assert [t.text for t in tabs] == [
+            t.id for t in TASKS.values() if list((lb.LEADERBOARD_DIR / "entries").glob(f"{t.name}/*.json"))
+        ]
+        for width in (390, 1400):
+            metrics = {"width": width, "height": 900, "deviceScaleFactor": 1, "mobile": width < 600}
+            driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", metrics)
+            for tab in tabs:
+                tab.click()
+                name = tab.get_attribute("data-task")
+                shown = [
+                    s.get_attribute("data-task")
+                    for s in driver.find_elements(By.CSS_SELECTOR, "section.task")
+                    if s.is_displayed()
+                ]
+                assert shown == [name]
+                assert driver.find_element(By.ID, f"{name}-verified").is_displayed()
+                assert driver.execute_script("return document.documentElement.scrollWidth") <= width, (width, name)
+                ranked_names = column(driver, f"#{name}-verified", 1) + column(driver, f"#{name}-self", 1)
+                assert ranked_names and "planner" not in ranked_names
+                assert "planner" in column(driver, f"#{name}-reference", 0)[0]
+                for figure in driver.find_elements(By.CSS_SELECTOR, f"#task-{name} figure"):
+                    assert figure.find_element(By.TAG_NAME, "figcaption").text.strip()
+                for img in driver.find_elements(By.CSS_SELECTOR, f"#task-{name} img"):
+                    assert driver.execute_script("return arguments[0].naturalWidth", img) > 0, img.get_attribute("src")
+            tabs[width < 600].click()  # the phone shows the second task, through the selector
+            height = min(
+                driver.execute_script("return document.documentElement.scrollHeight"), 1800 if width < 600 else 2400
+            )
+            _screenshot(
+                driver,
+                REPO_ROOT / "docs" / "media" / f"leaderboard_{'phone' if width < 600 else 'desktop'}.png",
+                width,
+                height,
+            )
         assert console_errors(driver) == []
     finally:
         driver.quit()
