@@ -64,20 +64,20 @@ def reliability_plot(task: Task, result: Result, path: Path) -> Path:
     states, out = d["reliability_states"], d["reliability"]
     labels = result.metrics["R_r"]["labels"]
     n_flights = out.success.shape[1]
-    fig, axes = plt.subplots(1, len(states), figsize=(3.6 * len(states), 3.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(states), figsize=(3.6 * len(states), 3.8), squeeze=False, layout="constrained")
     for i, ax in enumerate(axes[0]):
         one = out.row(i)
         view = task.end_view(np.repeat(states[i : i + 1], n_flights, axis=0), one)
         success = one.success
-        ax.scatter(*view.points[~success].T, s=6, c=MISS, alpha=0.6)
-        ax.scatter(*view.points[success].T, s=6, c=OK, alpha=0.6)
+        ax.scatter(*view.points[~success].T, s=6, c=MISS, alpha=0.6, label="miss")
+        ax.scatter(*view.points[success].T, s=6, c=OK, alpha=0.6, label="success")
         _draw(ax, task.outlines(states[i]))
         ax.set_aspect("equal")
         ax.set_xlabel(view.xlabel)
         ax.set_ylabel(view.ylabel)
         ax.set_title(f"{labels[i]}: {100 * success.mean():.1f} %", fontsize=9)
+    axes[0][0].legend(loc="upper right", fontsize=7, markerscale=2)
     fig.suptitle(f"{task.id}: {result.doc['agent']['name']}, {n_flights} flights of one kick per state")
-    fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

@@ -19,11 +19,12 @@ import football_bench
 from football_bench import leaderboard as lb
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation import ResultFileError, read_result, write_result
-from football_bench.evaluation.harness import metrics_from_outcomes
+from football_bench.evaluation.harness import Result, metrics_from_outcomes
 from football_bench.evaluation.protocol import N_RELIABILITY_FLIGHTS, Seed
 from football_bench.evaluation.signing import check_signature, committed_public_key, sign, write_public_key
+from football_bench.plots import evaluation_plots
 from football_bench.provenance import Provenances
-from football_bench.tasks import TASKS, kick_to_action
+from football_bench.tasks import TASKS, get_task, kick_to_action
 from tests.browser import chromium, column, console_errors, needs_chromium
 
 BIG_SEED = 2**90 + 7
@@ -39,8 +40,13 @@ class Chipper:
 
 
 @pytest.fixture(scope="module")
-def chip_doc() -> dict:
-    return football_bench.evaluate(Chipper(), "chip", progress=False).doc
+def chip_result() -> Result:
+    return football_bench.evaluate(Chipper(), "chip", progress=False)
+
+
+@pytest.fixture(scope="module")
+def chip_doc(chip_result) -> dict:
+    return chip_result.doc
 
 
 def variant(doc: dict, name: str, successes: int) -> dict:
@@ -171,6 +177,23 @@ def test_model_based_entries_are_reference_lines_not_ranked(chip_doc, root):
     site = lb.build_site(root, root / "no-media", [board])
     assert 'id="chip-reference"' in site and "paper: IRRL: Re 97.7 %" in site  # the chart's legend
     assert site.count('class="bar"') == 1  # only the ranked entry has a bar
+
+
+@pytest.mark.slow  # matplotlib draws 1,000 kicks and 600 flights
+def test_every_evaluation_plot_labels_its_axes(chip_result, tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    labels, save = [], Figure.savefig
+
+    def saved(fig: Figure, *args, **kwargs) -> None:
+        labels.extend((ax.get_xlabel(), ax.get_ylabel(), ax.get_title()) for ax in fig.axes)
+        save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", saved)
+    paths = evaluation_plots(get_task("chip"), chip_result, tmp_path)
+    assert [p.name for p in paths] == ["chipper_chip_landing.png", "chipper_chip_reliability.png"]
+    assert len(labels) == 1 + len(chip_result.metrics["R_r"]["labels"])
+    assert all(x and y and title for x, y, title in labels), labels
 
 
 def test_provenance_follows_the_weights_to_their_training_run(tmp_path):
