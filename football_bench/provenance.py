@@ -2,7 +2,7 @@
 entry (entries are content-hashed, verified ones signed): its agent file, the weights and the
 training run behind them, and the commit that added the entry.
 
-- The agent file is the one the entry names, when it lies in the repository (marked as changed
+- The agent file is the one the entry names, when it lies in the repository's ``agents/`` (marked as changed
   when its SHA-256 is no longer the entry's ``agent.sha256``).
 - The weights are ``agents/weights/<agent file's stem>.pt``, the reference agents' layout.
 - The training run is the one under ``results/reproduce-full/runs`` whose own evaluation names
@@ -26,7 +26,8 @@ from typing import Any
 from football_bench.constants import REPO_ROOT
 
 RUNS = Path("results") / "reproduce-full" / "runs"
-WEIGHTS = Path("agents") / "weights"
+AGENTS = Path("agents")
+WEIGHTS = AGENTS / "weights"
 
 
 @dataclass(frozen=True)
@@ -156,12 +157,14 @@ def _added_in(repo: Path) -> dict[str, str]:
     return added
 
 
-def _in_repo(repo: Path, name: object) -> Path | None:
-    """``name`` as a file of the repository, or None (absolute, escaping or missing paths included)."""
+def _in_repo(repo: Path, name: object, folder: Path, suffix: str) -> Path | None:
+    """``name`` as a ``suffix`` file under the repository's ``folder``, or None (absolute, escaping,
+    elsewhere or missing paths included): an entry's words never make the page link anywhere else."""
     if not isinstance(name, str) or not name or Path(name).is_absolute():
         return None
     path = (repo / name).resolve()
-    return path if path.is_relative_to(repo.resolve()) and path.is_file() else None
+    inside = path.is_relative_to(repo / folder) and path.suffix == suffix
+    return path if inside and path.is_file() else None
 
 
 class Provenances:
@@ -173,9 +176,9 @@ class Provenances:
 
     def of(self, doc: dict[str, Any], entry_path: Path) -> Provenance:
         agent = doc["agent"]
-        path = _in_repo(self.repo, agent.get("file"))
+        path = _in_repo(self.repo, agent.get("file"), AGENTS, ".py")
         changed = path is not None and _sha256(path) != agent.get("sha256")
-        weights = path and _in_repo(self.repo, (WEIGHTS / f"{path.stem}.pt").as_posix())
+        weights = path and _in_repo(self.repo, (WEIGHTS / f"{path.stem}.pt").as_posix(), WEIGHTS, ".pt")
         run = _runs(self.repo).get(_sha256(weights)) if weights else None
         try:
             commit = self._added.get(entry_path.resolve().relative_to(self.repo).as_posix())

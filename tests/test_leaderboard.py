@@ -226,7 +226,8 @@ def test_provenance_follows_the_weights_to_their_training_run(tmp_path):
     assert p.run.folder == "results/reproduce-full/runs/mine-seed1" and p.run.seed == 1 and p.run.seeds == (0, 1, 2)
     assert (p.run.total_samples, p.run.samples, p.run.hardware) == (1000, 1024, "Z80, 1 CPUs")
     assert provs.of({"agent": {**doc["agent"], "sha256": "f" * 64}}, entry).agent_changed
-    for outside in ("../repo/agents/mine.py/..", "/etc/passwd", "../../etc/passwd", "agents", None, 7):
+    (repo / "secret.py").write_text("")
+    for outside in ("../repo/agents/mine.py/..", "/etc/passwd", "../../etc/passwd", "agents", "secret.py", None, 7):
         p = provs.of({"agent": {"file": outside, "sha256": None}}, entry)
         assert (p.agent_file, p.weights, p.run) == (None, None, None), outside
 
