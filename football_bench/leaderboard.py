@@ -696,6 +696,7 @@ _CSS = (
     ".bar{fill:#5b8cc8}.ci{stroke:#1b1b1b;stroke-width:1.5}.grid{stroke:#ddd}.axis{stroke:#555}"
     ".figures{display:grid;grid-template-columns:repeat(auto-fill,minmax(min(100%,34em),1fr));gap:1em}"
     ".figures img{width:100%;height:auto;border:1px solid #eee}"
+    '.figures figure:has(img[src$="_reliability.png"]){grid-column:1/-1}'  # a row of panels: the whole width
     "@media (max-width:760px){body{padding:.6em}table,tbody,tr,td{display:block}thead{display:none}"
     "table{font-size:.9em}tr{border:1px solid #bbb;border-radius:6px;margin:0 0 .8em;padding:.2em .5em}"
     "td,td.word,td.text{border:0;border-bottom:1px solid #eee;display:flex;justify-content:space-between;gap:1em;"
