@@ -19,7 +19,7 @@ import json
 import re
 import subprocess
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
 from typing import Any
 
@@ -137,10 +137,14 @@ def _runs(repo: Path) -> dict[str, TrainingRun]:
 
 
 def _added_in(repo: Path) -> dict[str, str]:
-    """Repository-relative path -> short hash of the commit that added it, for the leaderboard's files."""
+    """Repository-relative path -> short hash of the commit that added it to this branch's line (a merge
+    when it came from another branch), for the leaderboard's files."""
     try:
         log = subprocess.run(
-            ["git", "-C", str(repo), "log", "--diff-filter=A", "--format=@%h", "--name-only", "--", "leaderboard"],
+            [
+                *("git", "-C", str(repo), "log", "--first-parent", "--diff-merges=first-parent", "--diff-filter=A"),
+                *("--format=@%h", "--name-only", "--", "leaderboard"),
+            ],
             capture_output=True,
             text=True,
             timeout=30,
@@ -168,11 +172,14 @@ def _in_repo(repo: Path, name: object, folder: Path, suffix: str) -> Path | None
 
 
 class Provenances:
-    """Provenance of the entries of one build; the runs and the git history are read once."""
+    """Provenance of the entries of one build; the runs and the git history are read once, when first needed."""
 
     def __init__(self, repo: Path = REPO_ROOT) -> None:
         self.repo = repo.resolve()
-        self._added = _added_in(self.repo)
+
+    @cached_property
+    def _added(self) -> dict[str, str]:
+        return _added_in(self.repo)
 
     def of(self, doc: dict[str, Any], entry_path: Path) -> Provenance:
         agent = doc["agent"]
@@ -180,10 +187,9 @@ class Provenances:
         changed = path is not None and _sha256(path) != agent.get("sha256")
         weights = path and _in_repo(self.repo, (WEIGHTS / f"{path.stem}.pt").as_posix(), WEIGHTS, ".pt")
         run = _runs(self.repo).get(_sha256(weights)) if weights else None
-        try:
-            commit = self._added.get(entry_path.resolve().relative_to(self.repo).as_posix())
-        except ValueError:  # an entry outside the repository (a test's or the service's scratch folder)
-            commit = None
+        entry = entry_path.resolve()
+        # An entry outside the repository (a test's or the service's scratch folder) has no commit.
+        commit = self._added.get(entry.relative_to(self.repo).as_posix()) if entry.is_relative_to(self.repo) else None
         return Provenance(
             agent_file=path and path.relative_to(self.repo).as_posix(),
             agent_changed=changed,

@@ -310,6 +310,8 @@ def test_the_committed_board_on_a_phone_and_a_desktop(tmp_path):
                 ranked_names = column(driver, f"#{name}-verified", 1) + column(driver, f"#{name}-self", 1)
                 assert ranked_names and "planner" not in ranked_names
                 assert "planner" in column(driver, f"#{name}-reference", 0)[0]
+                commits = column(driver, f"#{name}-verified", lb.HEADERS.index("commit"))
+                assert all(re.fullmatch(r"[0-9a-f]{7,}", c) for c in commits), commits  # the entries are committed
                 for figure in driver.find_elements(By.CSS_SELECTOR, f"#task-{name} figure"):
                     assert figure.find_element(By.TAG_NAME, "figcaption").text.strip()
                 for img in driver.find_elements(By.CSS_SELECTOR, f"#task-{name} img"):
