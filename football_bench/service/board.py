@@ -122,25 +122,24 @@ class Board:
 
 
 def _document(task_id: str, root: Path, entries: list[Entry], jobs: dict[str, Job]) -> dict[str, Any]:
+    """The task's ranked learners and, apart and unranked, its model-based reference entries."""
     by_name = {e.name: e for e in entries}
-    rows = []
-    for row in lb.ranked(task_id, True, root):
-        doc = row["doc"]
+
+    def row(doc: dict[str, Any]) -> dict[str, Any]:
         entry = by_name[doc["agent"]["name"]]
         metrics = doc["metrics"]
-        rows.append(
-            {
-                "rank": row["rank"],
-                "tied": row["tied"],
-                "name": doc["agent"]["name"],
-                "description": jobs[entry.job_id].description,
-                "job_id": entry.job_id,
-                "Re": metrics["Re"],
-                "Re_ci95": metrics["Re_ci95"],
-                "R_r_mean": metrics["R_r"]["mean"],
-                "R_r_worst": metrics["R_r"]["worst"],
-                "t_a": metrics["t_a"],
-                "doc": doc,
-            }
-        )
-    return {"task": task_id, "entries": rows}
+        return {
+            "name": doc["agent"]["name"],
+            "description": jobs[entry.job_id].description,
+            "job_id": entry.job_id,
+            "Re": metrics["Re"],
+            "Re_ci95": metrics["Re_ci95"],
+            "R_r_mean": metrics["R_r"]["mean"],
+            "R_r_worst": metrics["R_r"]["worst"],
+            "t_a": metrics["t_a"],
+            "doc": doc,
+        }
+
+    ranked = [{"rank": r["rank"], "tied": r["tied"], **row(r["doc"])} for r in lb.ranked(task_id, True, root)]
+    references = [row(e.doc) for e in lb.references(task_id, lb.entries(root)) if e.verified]
+    return {"task": task_id, "entries": ranked, "references": references}
