@@ -12,6 +12,7 @@ from pathlib import Path
 
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.algorithms.run_agent import agent_file
+from football_bench.cluster import add_backend_options
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
 from football_bench.tasks import TASKS
@@ -151,6 +152,9 @@ def _reproduce(args: argparse.Namespace) -> int:
         tasks=tuple(_tasks(args.task)),
         seeds=tuple(args.seeds) if args.seeds else None,
         report_only=args.report_only,
+        backend=args.backend,
+        address=args.address,
+        storage=args.storage,
     )
     if failed:
         print(f"football-bench: error: {len(failed)} runs failed: {', '.join(failed)}", file=sys.stderr)
@@ -334,6 +338,10 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--task", choices=[*tasks, "all"], default="all")
     rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")
     rp.add_argument("--report-only", action="store_true", help="train nothing; report the runs finished so far")
+    add_backend_options(rp, "each run a Ray task with one CPU")
+    rp.add_argument(
+        "--storage", metavar="PATH|URI", help="the runs folder every Ray node sees (default --out; file:// URIs too)"
+    )
     rp.set_defaults(run=_reproduce)
 
     rd = sub.add_parser("render", help="render an agent's kick(s) off-screen to .mp4, .gif or .png")

@@ -16,9 +16,11 @@ import csv
 import fcntl
 import json
 import os
+import socket
 import subprocess
 import sys
 import time
+import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -27,8 +29,9 @@ import numpy as np
 from scipy import stats
 
 from football_bench.algorithms import REPRODUCED
-from football_bench.algorithms.config import irrl_settings
+from football_bench.algorithms.config import irrl_config_path, irrl_settings
 from football_bench.algorithms.run_agent import agent_file
+from football_bench.cluster import BACKENDS, connected, run_child, storage_path, thread_env
 from football_bench.constants import REPO_ROOT as REPO
 from football_bench.evaluation import PUBLIC, evaluate_file, read_result, write_result
 from football_bench.evaluation.report import NO_PAPER
@@ -147,18 +150,55 @@ def _evaluated(run: Run, run_dir: Path, failed: list[str]) -> dict[str, Any] | N
         return None
 
 
-def execute(runs: list[Run], budget: Budget, out: Path, jobs: int) -> list[str]:
-    """Train and evaluate every unfinished run, ``jobs`` at a time; returns the failed runs' names."""
+def _finished_line(run: Run, run_dir: Path) -> str:
+    summary = json.loads((run_dir / "summary.json").read_text())
+    re = read_result(run_dir / "result.json")["metrics"]["Re"]
+    return f"{run.name}: {summary['samples']:,} states in {summary['wall_time_s']:.0f} s, test Re {100 * re:.1f} %"
+
+
+class Progress:
+    """The progress lines of an ``execute``: runs done, running and queued, and the time left."""
+
+    def __init__(self, todo: int) -> None:
+        self.todo, self.done, self.running, self.start = todo, 0, set[str](), time.perf_counter()
+
+    def started(self, run: Run, run_dir: Path, resume: bool, where: str = "") -> None:
+        self.running.add(run.name)
+        _log(f"{run.name}: {'resumed' if resume else 'started'}{where} (log: {run_dir / 'train.log'})")
+
+    def finished(self, run: Run, message: str) -> None:
+        self.done += 1
+        self.running.discard(run.name)
+        eta = (time.perf_counter() - self.start) / self.done * (self.todo - self.done)
+        queued = self.todo - self.done - len(self.running)
+        _log(
+            f"[{self.done}/{self.todo}] {message}; running {len(self.running)}, queued {queued}; ETA {eta / 60:.0f} min"
+        )
+
+
+def _train_failed(run: Run, run_dir: Path, rc: int) -> str | None:
+    if rc == 0 and (run_dir / "summary.json").is_file():
+        return None
+    return f"{run.name}: training FAILED (exit {rc}); see {run_dir / 'train.log'}"
+
+
+def execute(
+    runs: list[Run], budget: Budget, out: Path, jobs: int, backend: str = "local", address: str | None = None
+) -> list[str]:
+    """Train and evaluate every unfinished run, ``jobs`` at a time here or one per Ray task on the cluster
+    (``backend``); returns the failed runs' names."""
     failed: list[str] = []
     for run in runs:  # trained before an interruption, not yet evaluated
         if _trained(out / "runs" / run.name) and not _finished(out / "runs" / run.name):
             _evaluated(run, out / "runs" / run.name, failed)
     todo = [r for r in runs if not _trained(out / "runs" / r.name)]
-    _log(f"{len(runs) - len(todo)} of {len(runs)} runs already trained; {len(todo)} to go, {jobs} at a time")
-    threads = str(max(1, (os.cpu_count() or 1) // jobs))
-    env = {**os.environ, "OMP_NUM_THREADS": threads, "MKL_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads}
+    at_once = f"{jobs} at a time" if backend == "local" else "one Ray task each"
+    _log(f"{len(runs) - len(todo)} of {len(runs)} runs already trained; {len(todo)} to go, {at_once}")
+    if backend == "ray":
+        return failed + _execute_ray(todo, budget, out, address)
+    env = thread_env((os.cpu_count() or 1) // jobs)
     running: dict[int, tuple[Run, subprocess.Popen, float]] = {}  # the Popen kept: collected, it reaps its child
-    done, start = 0, time.perf_counter()
+    progress = Progress(len(todo))
     pending = list(todo)
     while pending or running:
         while pending and len(running) < jobs:
@@ -169,28 +209,90 @@ def execute(runs: list[Run], budget: Budget, out: Path, jobs: int) -> list[str]:
             with open(run_dir / "train.log", "a") as log:
                 proc = subprocess.Popen(run.command(budget, run_dir, resume), stdout=log, stderr=log, env=env, cwd=REPO)
             running[proc.pid] = (run, proc, time.perf_counter())
-            _log(f"{run.name}: {'resumed' if resume else 'started'} (log: {run_dir / 'train.log'})")
+            progress.started(run, run_dir, resume)
         pid, status, rusage = os.wait4(-1, 0)
         if pid not in running:
             continue
         run, _, began = running.pop(pid)
         run_dir = out / "runs" / run.name
-        rc = os.waitstatus_to_exitcode(status)
         _add_resources(run_dir, rusage, time.perf_counter() - began)
-        done += 1
-        if rc != 0 or not (run_dir / "summary.json").is_file():
-            failed.append(run.name)
-            _log(f"{run.name}: training FAILED (exit {rc}); see {run_dir / 'train.log'}")
-            continue
-        doc = _evaluated(run, run_dir, failed)
-        if doc is None:
-            continue
-        eta = (time.perf_counter() - start) / done * (len(todo) - done)
-        summary = json.loads((run_dir / "summary.json").read_text())
-        _log(
-            f"[{done}/{len(todo)}] {run.name}: {summary['samples']:,} states in {summary['wall_time_s']:.0f} s, "
-            f"test Re {100 * doc['metrics']['Re']:.1f} %; ETA {eta / 60:.0f} min"
-        )
+        problem = _train_failed(run, run_dir, os.waitstatus_to_exitcode(status))
+        if problem is None and _evaluated(run, run_dir, failed) is not None:
+            progress.finished(run, _finished_line(run, run_dir))
+        else:
+            progress.finished(run, problem or f"{run.name}: evaluation FAILED")
+            failed += [] if problem is None else [run.name]
+    return failed
+
+
+# ---------------------------------------------------------------- Ray
+
+RAY_RETRIES = 2
+"""Retries of a run whose Ray worker died (or whose training failed) before it counts as failed."""
+
+
+class TrainingFailed(RuntimeError):
+    """A run's ``train`` exited without a summary: Ray retries the task, which resumes from the checkpoint."""
+
+
+def _gpus(run: Run) -> int:
+    """GPUs a run's Ray task asks for: one where its IRRL config trains on a CUDA device."""
+    base, _, variant = run.algorithm.partition("-")
+    if base != "irrl":
+        return 0
+    config = tomllib.loads(irrl_config_path(run.task, VARIANT_SETTINGS.get(variant, "fast")).read_text())
+    return int(str(config.get("device", "cpu")).startswith("cuda"))
+
+
+def _ray_run(run: Run, budget: Budget, run_dir: Path, board: Any) -> tuple[bool, str]:
+    """One run as a Ray task: train (resuming from the checkpoint a lost attempt left) and evaluate, in the
+    shared storage; returns whether it finished and its progress line."""
+    resume = (run_dir / "checkpoint.pt").is_file()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    board.put((run.name, resume, socket.gethostname()))
+    began = time.perf_counter()
+    rc, rusage = run_child(
+        run.command(budget, run_dir, resume), log_path=run_dir / "train.log", env=thread_env(1), cwd=str(REPO)
+    )
+    _add_resources(run_dir, rusage, time.perf_counter() - began)
+    problem = _train_failed(run, run_dir, rc)
+    if problem is not None:
+        raise TrainingFailed(problem)
+    failed: list[str] = []
+    if _evaluated(run, run_dir, failed) is None:
+        return False, f"{run.name}: evaluation FAILED; see the Ray worker's log"
+    return True, _finished_line(run, run_dir)
+
+
+def _execute_ray(todo: list[Run], budget: Budget, out: Path, address: str | None) -> list[str]:
+    """Every run a Ray task with one CPU (and a GPU where its config trains on one); a task whose worker
+    was lost or whose training failed is retried and resumes from the run's last checkpoint."""
+    with connected(address) as ray:
+        from ray.util.queue import Queue
+
+        board = Queue()  # the tasks say here when they start, and where
+        task = ray.remote(_ray_run)
+        retried = {"num_cpus": 1, "max_retries": RAY_RETRIES, "retry_exceptions": [TrainingFailed]}
+        refs = {
+            task.options(**retried, num_gpus=_gpus(r)).remote(r, budget, out / "runs" / r.name, board): r for r in todo
+        }
+        progress, failed, by_name = Progress(len(todo)), [], {r.name: r for r in todo}
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
+            while not board.empty():
+                name, resume, host = board.get()
+                progress.started(by_name[name], out / "runs" / name, resume, f" on {host}")
+            for ref in ready:
+                run = refs.pop(ref)
+                try:
+                    ok, message = ray.get(ref)
+                except ray.exceptions.RayError as exc:
+                    ok, message = (
+                        False,
+                        f"{run.name}: FAILED after {RAY_RETRIES + 1} attempts: {str(exc).splitlines()[0]}",
+                    )
+                progress.finished(run, message)
+                failed += [] if ok else [run.name]
     return failed
 
 
@@ -409,12 +511,21 @@ def reproduce(
     tasks: tuple[str, ...] | None = None,
     seeds: tuple[int, ...] | None = None,
     report_only: bool = False,
+    backend: str = "local",
+    address: str | None = None,
+    storage: str | None = None,
 ) -> tuple[Path, list[str]]:
-    """Run (or continue) a reproduction and write its report; returns the report's path and the failed runs."""
+    """Run (or continue) a reproduction and write its report; returns the report's path and the failed runs.
+    ``storage`` (a path, or a ``file://`` URI, every worker sees) holds the runs instead of ``out``."""
     if budget not in BUDGETS:
         raise ValueError(f"unknown budget {budget!r}; choose one of {', '.join(BUDGETS)}.")
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}.")
+    if address is not None and backend != "ray":
+        raise ValueError("--address names a Ray cluster: add --backend ray.")
     b = BUDGETS[budget] if seeds is None else replace(BUDGETS[budget], seeds=seeds)
     out = out or (REPO / "results" / "reproduce-full" if budget == "full" else REPO / "runs" / "reproduce-smoke")
+    out = storage_path(storage) if storage is not None else out
     report_path = report_path or (REPO / "docs" / "results.md" if budget == "full" else out / "results.md")
     media_dir = REPO / "docs" / "media" if report_path == REPO / "docs" / "results.md" else report_path.parent
     runs = plan(b, algorithms or ALGORITHMS, tasks or tuple(TASKS))
@@ -429,7 +540,7 @@ def reproduce(
                     f"another `reproduce` is training into {out}; wait for it, or pass --report-only "
                     "to write the report from the runs finished so far."
                 ) from None
-            failed = execute(runs, b, out, jobs)
+            failed = execute(runs, b, out, jobs, backend, address)
     write_report(report(runs, b, out, report_path, media_dir), report_path)
     _log(f"report written to {report_path}")
     return report_path, failed
