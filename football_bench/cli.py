@@ -12,7 +12,7 @@ from pathlib import Path
 
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.algorithms.run_agent import agent_file
-from football_bench.cluster import add_backend_options
+from football_bench.cluster import FANNED_BATCH, add_backend_options
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
 from football_bench.tasks import TASKS
@@ -58,19 +58,22 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
     from football_bench.tasks import get_task
 
     task = get_task(name)
+    backend = getattr(args, "backend", "local")
     with agent_file(args.agent) as path:
         result = evaluate_file(
             path,
             task,
             seed=seed,
             engine=getattr(args, "engine", "fast"),
-            batch=args.batch,
+            batch=args.batch or (FANNED_BATCH if backend == "ray" else 1000),
             limits=limits_from_args(args),
             isolation=args.isolation,
             secrets=(args.hidden_seed_file, *secrets),
             progress=not args.quiet,
             where=str(args.agent),
             source=None if path == args.agent else args.agent,
+            backend=backend,
+            address=getattr(args, "address", None),
         )
     return task, result
 
@@ -294,10 +297,13 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--engine", choices=["fast", "mujoco"], default="fast", help="simulator engine (default fast)")
     ev.add_argument("--hidden", action="store_true", help="evaluate on the hidden seed (verified runs)")
     ev.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
-    ev.add_argument("--batch", type=int, default=1000, help="observations per `act` call (default 1000)")
+    ev.add_argument(
+        "--batch", type=int, help=f"observations per `act` call (default 1000; {FANNED_BATCH} with --backend ray)"
+    )
     ev.add_argument("--plots", type=Path, help="also write landing and reliability plots into this folder")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     add_agent_process_options(ev)
+    add_backend_options(ev, "the batches acted on by agent processes on the Ray workers (slow agents: the planner)")
     ev.set_defaults(run=_evaluate)
 
     tr = sub.add_parser(

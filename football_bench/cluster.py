@@ -23,6 +23,8 @@ from pathlib import Path
 from typing import Any
 
 BACKENDS = ("local", "ray")
+FANNED_BATCH = 25
+"""``evaluate --backend ray``'s default batch: the 1,000 test states make 40 batches to spread over the workers."""
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 _PR_SET_PDEATHSIG = 1
 

@@ -9,7 +9,7 @@ import os
 import platform
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,7 +18,7 @@ import numpy as np
 from tqdm import tqdm
 
 from football_bench.constants import REPO_ROOT
-from football_bench.evaluation.contract import Agent, AgentError, call_act, check_deterministic
+from football_bench.evaluation.contract import Agent, AgentError, check_actions, check_deterministic, invoke_act
 from football_bench.evaluation.protocol import (
     N_R50_STATES,
     N_RELIABILITY_FLIGHTS,
@@ -29,11 +29,13 @@ from football_bench.evaluation.protocol import (
 from football_bench.evaluation.results import SCHEMA_NAME, SCHEMA_VERSION, seal
 from football_bench.evaluation.stats import wilson_interval
 from football_bench.physics import Engine
-from football_bench.tasks import Task, TaskEvent, get_task
+from football_bench.tasks import ACTION_DIM, Task, TaskEvent, get_task
 from football_bench.version import BENCHMARK_VERSION
 
 ISOLATION_LEVELS = ("sandbox", "process", "none")
 """Where the agent ran: a bubblewrap sandbox, a plain child process, or the evaluator's own process."""
+ActBatches = Callable[[list[np.ndarray]], Iterable[object]]
+"""Acts on many batches at once, answering in order (an agent fanned out over Ray workers)."""
 PACKAGES = ("football-bench", "numpy", "numba", "mujoco", "scipy", "gymnasium", "torch", "stable-baselines3")
 
 
@@ -83,14 +85,21 @@ def _environment() -> dict[str, Any]:
 
 
 def _act(
-    agent: Agent, states: np.ndarray, batch: int, where: str, bar: tqdm, report: Callable[[int], None]
+    agent: Agent,
+    states: np.ndarray,
+    batch: int,
+    where: str,
+    bar: tqdm,
+    report: Callable[[int], None],
+    act_batches: ActBatches | None,
 ) -> np.ndarray:
+    batches = [states[start : start + batch] for start in range(0, states.shape[0], batch)]
+    answers = act_batches(batches) if act_batches else (invoke_act(agent, b, where) for b in batches)
     out = []
-    for start in range(0, states.shape[0], batch):
-        out.append(call_act(agent, states[start : start + batch], where))
-        done = min(batch, states.shape[0] - start)
-        bar.update(done)
-        report(done)
+    for obs, actions in zip(batches, answers, strict=True):
+        out.append(check_actions(actions, obs.shape[0], ACTION_DIM, where))
+        bar.update(obs.shape[0])
+        report(obs.shape[0])
     return np.concatenate(out)
 
 
@@ -135,6 +144,7 @@ def evaluate(
     where: str | None = None,
     isolation: str = "none",
     on_progress: Callable[[float], None] | None = None,
+    act_batches: ActBatches | None = None,
 ) -> Result:
     """Evaluate ``agent`` (anything with ``act(obs) -> actions``) on ``task`` under SPEC §7.
 
@@ -142,7 +152,9 @@ def evaluate(
     ``seed``; the same agent evaluated twice gives identical metrics and per-state outcomes.
     ``isolation`` records where the agent ran: an object of this process is ``"none"`` (never
     accepted as verified); :func:`football_bench.evaluation.sandbox.evaluate_file` runs agent
-    files in their own process. ``on_progress`` receives the fraction done (0 to 1). On a hidden
+    files in their own process. ``on_progress`` receives the fraction done (0 to 1).
+    ``act_batches`` acts on all the batches of a phase at once (``agent`` fanned out over Ray), each
+    answer checked as ``act``'s. On a hidden
     seed the result holds aggregates only, no per-state outcomes.
     """
     if isolation not in ISOLATION_LEVELS:
@@ -172,11 +184,11 @@ def evaluate(
             on_progress(0.9 * acted / n_states)
 
     with tqdm(total=n_states, desc=f"{task.id} agent", unit="state", disable=not progress, file=sys.stderr) as bar:
-        test_actions = _act(agent, test_states, act_batch, where, bar, report)
-        rel_actions = _act(agent, rel_states, act_batch, where, bar, lambda n: None)
+        test_actions = _act(agent, test_states, act_batch, where, bar, report, act_batches)
+        rel_actions = _act(agent, rel_states, act_batch, where, bar, lambda n: None, act_batches)
         check_deterministic(agent, rel_states, rel_actions, where)
         report(len(rel_states))
-        r50_actions = _act(agent, r50_states, act_batch, where, bar, report)
+        r50_actions = _act(agent, r50_states, act_batch, where, bar, report, act_batches)
     test, _ = task.fly(test_states, test_actions, streams["test_flights"], engine=sim)
     rel, _ = task.fly(rel_states, rel_actions, streams["reliability_flights"], N_RELIABILITY_FLIGHTS, engine=sim)
     r50, _ = task.fly(r50_states, r50_actions, streams["r50_flights"], N_RELIABILITY_FLIGHTS, engine=sim)
