@@ -116,3 +116,15 @@ def test_planner_fanned_out_over_ray_acts_as_in_one_process(local_ray):
     outcomes = [task.fly(states, a, np.random.default_rng(11), 50)[0] for a in (spread, alone)]
     np.testing.assert_array_equal(outcomes[0].success, outcomes[1].success)
     np.testing.assert_array_equal(outcomes[0].reward, outcomes[1].reward)
+
+
+@pytest.mark.slow
+def test_service_workers_as_ray_tasks_check_their_secrets(local_ray, keys, tmp_path, capsys):
+    """``serve worker --backend ray --check``: each of two Ray tasks starts a worker that loads the seed and the
+    key against the registry, finds the database migrated, and exits."""
+    data = tmp_path / "data"
+    assert main(["serve", "create-user", "alice", "--data", str(data)]) == 0  # migrates the database
+    worker = ["serve", "worker", "--backend", "ray", "--workers", "2", "--data", str(data), "--check"]
+    worker += ["--leaderboard", str(keys.registry), "--hidden-seed-file", str(keys.seed_file), "--allow-unsandboxed"]
+    assert main(worker) == 0, (data / "ray-workers.log").read_text()
+    assert "2 workers on Ray" in capsys.readouterr().err

@@ -7,9 +7,11 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 
+from football_bench.cluster import add_backend_options, connected, run_child
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.tasks import TASKS
@@ -83,6 +85,8 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     worker.add_argument("--parent-pid", type=int, help=argparse.SUPPRESS)
     worker.add_argument("--ready-fd", type=int, help=argparse.SUPPRESS)  # written to once the worker is ready
     worker.add_argument("--check", action="store_true", help="check the seed, the key and the database, then exit")
+    add_backend_options(worker, "the workers run as Ray tasks of one CPU on the cluster")
+    worker.add_argument("--workers", type=int, help="with --backend ray: worker tasks (default one per cluster CPU)")
     worker.set_defaults(run=_worker)
     user = actions.add_parser("create-user", help="add a user and print their API token (shown once)")
     _common(user)
@@ -148,7 +152,7 @@ def _check_counts(args: argparse.Namespace) -> None:
         ("daily_limit", 1),
         ("max_upload_mb", 0.01),
     ):
-        if getattr(args, name, least) < least:
+        if getattr(args, name, None) is not None and getattr(args, name) < least:
             raise ValueError(f"--{name.replace('_', '-')} must be at least {least}.")
 
 
@@ -185,8 +189,48 @@ def _serve(args: argparse.Namespace) -> int:
     )
 
 
+RAY_WORKER_RETRIES = 3
+"""Restarts of a Ray worker task whose node or process was lost (its job returns to the queue with its lease)."""
+
+
+def _worker_on_ray_task(command: list[str], log: str, env: dict[str, str]) -> int:
+    """One worker, a Ray task: ``serve worker`` in a child process that dies with the task."""
+    return run_child(command, log_path=log, env={**os.environ, **env}, cwd=os.getcwd())[0]
+
+
+def _workers_on_ray(args: argparse.Namespace) -> int:
+    """``serve worker --backend ray``: the workers as Ray tasks of one CPU each, until interrupted (which
+    gives their jobs back to the queue)."""
+    if args.workers is not None and args.workers < 1:
+        raise ValueError("--workers must be at least 1.")
+    data = args.data.resolve()
+    args.data, args.leaderboard = data, args.leaderboard.resolve()
+    for name in ("hidden_seed_file", "signing_key"):
+        if getattr(args, name) is not None:
+            setattr(args, name, Path(getattr(args, name)).resolve())
+    command = [sys.executable, "-m", "football_bench.cli", "serve", "worker", "--data", str(data)]
+    command += [*_worker_args(args), "--poll", str(args.poll)] + (["--check"] if args.check else [])
+    env = {DATABASE_ENV: args.database} if args.database else {}
+    data.mkdir(parents=True, exist_ok=True)
+    with connected(args.address) as ray:
+        n = args.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        task = ray.remote(_worker_on_ray_task).options(num_cpus=1, max_retries=RAY_WORKER_RETRIES)
+        refs = [task.remote(command, str(data / "ray-workers.log"), env) for _ in range(n)]
+        print(f"serve worker: {n} workers on Ray; their log: {data / 'ray-workers.log'}", file=sys.stderr)
+        signal.signal(signal.SIGTERM, signal.default_int_handler)
+        try:
+            return max(ray.get(refs))
+        except KeyboardInterrupt:
+            for ref in refs:
+                ray.cancel(ref)  # each task stops its worker with SIGTERM: the job goes back to the queue
+            ray.wait(refs, num_returns=n, timeout=30)
+            return 0
+
+
 def _worker(args: argparse.Namespace) -> int:
     _require("sqlalchemy", "alembic")
+    if args.backend == "ray":
+        return _workers_on_ray(args)
     from football_bench.evaluation.sandbox import resolve_isolation
     from football_bench.service.db import check_migrated, connect, sessions
     from football_bench.service.worker import Worker, WorkerConfig, load_verifier
