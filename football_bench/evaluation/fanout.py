@@ -28,6 +28,11 @@ class _Actor:
     """A Ray actor: one agent process, started on the worker, reset and acting on request."""
 
     def __init__(self, path: str, spec: TaskSpec, limits: Limits, isolation: str, secrets: list[str], where: str):
+        self.args = path, spec, limits, isolation, secrets, where
+
+    def hello(self) -> tuple[str, str, int | None]:
+        """Start the agent process; its failure is raised from here, an :class:`AgentError` like a local one's."""
+        path, spec, limits, isolation, secrets, where = self.args
         if not Path(path).is_file():
             raise AgentError(
                 f"{where}: not found on this Ray node; the agent's folder must be at the same path on every node "
@@ -35,8 +40,6 @@ class _Actor:
             )
         self.agent = AgentProcess(path, spec, limits=limits, isolation=isolation, secrets=secrets, where=where)
         self.agent.start()
-
-    def hello(self) -> tuple[str, str, int | None]:
         return self.agent.name, self.agent.category, self.agent.training_samples
 
     def reset(self, seed: int) -> None:
@@ -46,41 +49,26 @@ class _Actor:
         return self.agent.act(obs)
 
 
-class FannedAgent:
-    """An agent file acting in ``workers`` agent processes on Ray (default: one per CPU of the cluster),
-    with :class:`AgentProcess`'s interface and ``act_batches``, which acts on many batches at once."""
+class FannedAgent(AgentProcess):
+    """An agent file acting in ``workers`` agent processes on Ray (default: one per CPU of the cluster):
+    :class:`AgentProcess`'s interface, and ``act_batches``, which acts on many batches at once."""
 
     def __init__(
         self,
         path: str | Path,
         spec: TaskSpec,
         *,
-        limits: Limits | None = None,
-        isolation: str = "auto",
-        secrets: Iterable[str | Path | None] = (),
-        where: str | None = None,
         address: str | None = None,
         workers: int | None = None,
+        secrets: Iterable[str | Path | None] = (),
+        **options: Any,
     ) -> None:
-        probe = AgentProcess(path, spec, limits=limits, isolation=isolation, secrets=secrets, where=where)
-        self.path, self.spec, self.limits, self.where = probe.path.resolve(), spec, probe.limits, probe.where
-        self.isolation, self.sha256 = probe.isolation, probe.sha256  # the workers must give this isolation
-        self._secrets = [str(p) for p in secrets if p is not None]
+        secrets = tuple(secrets)
+        super().__init__(path, spec, secrets=secrets, **options)  # the isolation resolved here: the workers' too
+        self._given_secrets = [str(p) for p in secrets if p is not None]
         self._address, self._workers = address, workers
         self._stack = contextlib.ExitStack()
         self._actors: list[Any] = []
-        self.name, self.category, self.training_samples = probe.name, probe.category, probe.training_samples
-
-    def __enter__(self) -> FannedAgent:
-        try:
-            self._start()
-        except BaseException:
-            self.close()
-            raise
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def _start(self) -> None:
         from football_bench.cluster import connected
@@ -88,7 +76,7 @@ class FannedAgent:
         self._ray = ray = self._stack.enter_context(connected(self._address))
         n = self._workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         actor = ray.remote(num_cpus=1, max_restarts=0)(_Actor)
-        args = (str(self.path), self.spec, self.limits, self.isolation, self._secrets, self.where)
+        args = (str(self.path.resolve()), self.spec, self.limits, self.isolation, self._given_secrets, self.where)
         self._actors = [actor.remote(*args) for _ in range(n)]
         self.name, self.category, self.training_samples = self._get([a.hello.remote() for a in self._actors])[0]
 
@@ -119,3 +107,4 @@ class FannedAgent:
                 self._ray.kill(a)
         self._actors = []
         self._stack.close()
+        super().close()
