@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import tempfile
@@ -12,7 +13,7 @@ from pathlib import Path
 
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.algorithms.run_agent import agent_file
-from football_bench.cluster import FANNED_BATCH, add_backend_options
+from football_bench.cluster import FANNED_BATCH, add_backend_options, check_backend
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
 from football_bench.tasks import TASKS
@@ -58,7 +59,12 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
     from football_bench.tasks import get_task
 
     task = get_task(name)
-    backend = getattr(args, "backend", "local")
+    backend, fanned = getattr(args, "backend", "local"), None
+    check_backend(backend, getattr(args, "address", None))
+    if backend == "ray":
+        from football_bench.evaluation.fanout import FannedAgent
+
+        fanned = functools.partial(FannedAgent, address=args.address)
     with agent_file(args.agent) as path:
         result = evaluate_file(
             path,
@@ -72,8 +78,7 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
             progress=not args.quiet,
             where=str(args.agent),
             source=None if path == args.agent else args.agent,
-            backend=backend,
-            address=getattr(args, "address", None),
+            agent_process=fanned,
         )
     return task, result
 

@@ -40,6 +40,14 @@ def add_backend_options(parser: argparse.ArgumentParser, what: str) -> None:
     )
 
 
+def check_backend(backend: str, address: str | None) -> None:
+    """``--address`` only with ``--backend ray``."""
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}.")
+    if address is not None and backend != "ray":
+        raise ValueError("--address names a Ray cluster: add --backend ray.")
+
+
 def require_ray() -> Any:
     """The ``ray`` module, or a ``ValueError`` that says how to install it."""
     if importlib.util.find_spec("ray") is None:

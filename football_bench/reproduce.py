@@ -31,7 +31,7 @@ from scipy import stats
 from football_bench.algorithms import REPRODUCED
 from football_bench.algorithms.config import irrl_config_path, irrl_settings
 from football_bench.algorithms.run_agent import agent_file
-from football_bench.cluster import BACKENDS, connected, run_child, storage_path, thread_env
+from football_bench.cluster import check_backend, connected, run_child, storage_path, thread_env
 from football_bench.constants import REPO_ROOT as REPO
 from football_bench.evaluation import PUBLIC, evaluate_file, read_result, write_result
 from football_bench.evaluation.report import NO_PAPER
@@ -519,10 +519,7 @@ def reproduce(
     ``storage`` (a path, or a ``file://`` URI, every worker sees) holds the runs instead of ``out``."""
     if budget not in BUDGETS:
         raise ValueError(f"unknown budget {budget!r}; choose one of {', '.join(BUDGETS)}.")
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}.")
-    if address is not None and backend != "ray":
-        raise ValueError("--address names a Ray cluster: add --backend ray.")
+    check_backend(backend, address)
     b = BUDGETS[budget] if seeds is None else replace(BUDGETS[budget], seeds=seeds)
     out = out or (REPO / "results" / "reproduce-full" if budget == "full" else REPO / "runs" / "reproduce-smoke")
     out = storage_path(storage) if storage is not None else out

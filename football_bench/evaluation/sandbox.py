@@ -473,26 +473,19 @@ def evaluate_file(
     on_progress: Callable[[float], None] | None = None,
     where: str | None = None,
     source: str | Path | None = None,
-    backend: str = "local",
-    address: str | None = None,
+    agent_process: Callable[..., AgentProcess] | None = None,
 ) -> Result:
     """Evaluate the agent file at ``path`` under SPEC §7 with the agent in its own process.
 
     Everything random stays here; the result records the isolation it ran under, and as the agent's
     file ``source`` (the file the agent file was made for, e.g. a run's ``policy.pt``; default ``path``)
     with its SHA-256. Raises :class:`AgentError` (one message, the process tree killed) on any failure.
-    ``backend="ray"``: the batches are acted on by agent processes on the Ray workers (``address``; see
-    :mod:`football_bench.evaluation.fanout`), under the same isolation.
+    ``agent_process`` makes the agent process instead of :class:`AgentProcess` (one that acts on many batches
+    at once: :class:`football_bench.evaluation.fanout.FannedAgent`, on Ray workers).
     """
     task = get_task(task) if isinstance(task, str) else task
-    kind, options = AgentProcess, {}
-    if backend == "ray":
-        from football_bench.evaluation.fanout import FannedAgent
-
-        kind, options = FannedAgent, {"address": address}
-    with kind(
-        path, task_spec(task), limits=limits, isolation=isolation, secrets=secrets, where=where, **options
-    ) as agent:
+    make = agent_process or AgentProcess
+    with make(path, task_spec(task), limits=limits, isolation=isolation, secrets=secrets, where=where) as agent:
         sha256 = agent.sha256 if source is None else hashlib.sha256(Path(source).read_bytes()).hexdigest()
         return evaluate(
             agent,

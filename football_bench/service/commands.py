@@ -11,7 +11,7 @@ import signal
 import sys
 from pathlib import Path
 
-from football_bench.cluster import add_backend_options, connected, run_child
+from football_bench.cluster import add_backend_options, check_backend, connected, run_child
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.tasks import TASKS
@@ -229,6 +229,7 @@ def _workers_on_ray(args: argparse.Namespace) -> int:
 
 def _worker(args: argparse.Namespace) -> int:
     _require("sqlalchemy", "alembic")
+    check_backend(args.backend, args.address)
     if args.backend == "ray":
         return _workers_on_ray(args)
     from football_bench.evaluation.sandbox import resolve_isolation
