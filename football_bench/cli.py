@@ -344,7 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--budget", choices=["smoke", "full"], required=True, help="smoke: minutes (CI); full: 300k each")
     rp.add_argument("--out", type=Path, help="runs folder (default results/reproduce-full or runs/reproduce-smoke)")
     rp.add_argument("--report", type=Path, help="markdown report (default docs/results.md for full, OUT/results.md)")
-    rp.add_argument("--jobs", type=int, default=1, help="training runs at once, the cores shared among them")
+    rp.add_argument(
+        "--jobs", type=int, default=1, help="training runs at once, the cores shared among them (local backend)"
+    )
     rp.add_argument("--algorithms", nargs="+", choices=REPRODUCED, help="a subset (default all)")
     rp.add_argument("--task", choices=[*tasks, "all"], default="all")
     rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")

@@ -16,6 +16,7 @@ import importlib.util
 import os
 import signal
 import subprocess
+import sys
 import time
 import urllib.parse
 from collections.abc import Callable, Iterator
@@ -92,7 +93,8 @@ def connected(address: str | None) -> Iterator[Any]:
         where = f"the Ray cluster at {address}" if address else "a local Ray"
         raise ValueError(f"could not start or reach {where}: {exc}") from None
     cpus = ray.cluster_resources().get("CPU", 0)
-    print(f"[ray] connected to {address or 'a local Ray'} ({cpus:.0f} CPUs) in {time.perf_counter() - began:.1f} s")
+    took = time.perf_counter() - began
+    print(f"[ray] connected to {address or 'a local Ray'} ({cpus:.0f} CPUs) in {took:.1f} s", file=sys.stderr)
     try:
         yield ray
     finally:

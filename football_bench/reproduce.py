@@ -260,7 +260,10 @@ def _ray_run(run: Run, budget: Budget, run_dir: Path, board: Any) -> tuple[bool,
         raise TrainingFailed(problem)
     failed: list[str] = []
     if _evaluated(run, run_dir, failed) is None:
-        return False, f"{run.name}: evaluation FAILED; see the Ray worker's log"
+        return (
+            False,
+            f"{run.name}: evaluation FAILED; see its Ray worker's log (/tmp/ray/session_latest/logs/ on its node)",
+        )
     return True, _finished_line(run, run_dir)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from football_bench.cli import main
+from football_bench.cluster import storage_path
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation import task_spec
 from football_bench.evaluation.contract import call_act, load_agent
@@ -22,8 +23,6 @@ from football_bench.evaluation.sandbox import resolve_isolation
 from football_bench.tasks import get_task
 from tests.procs import _cmdline, _pids, _stat
 
-ray = pytest.importorskip("ray")
-
 SUBSET = ["--budget", "smoke", "--task", "pass", "--algorithms", "irrl", "ppo", "--seeds", "0"]
 """Two runs: IRRL, which resumes exactly (the killed one), and PPO beside it."""
 PLANNER = REPO_ROOT / "agents" / "planner.py"
@@ -31,9 +30,24 @@ MEASURED = (10, 11, 12)
 """The report's wall time, CPU time and peak memory columns: measured, never the same twice."""
 
 
+def test_storage_is_a_folder_every_node_mounts(tmp_path):
+    assert storage_path(f"file://{tmp_path}/runs%20here") == tmp_path / "runs here"
+    assert storage_path("relative/runs") == Path("relative/runs").absolute()
+    with pytest.raises(ValueError, match="mount the s3 bucket"):
+        storage_path("s3://bucket/runs")
+
+
+def test_an_address_needs_the_ray_backend(tmp_path, capsys):
+    assert main(["reproduce", "--budget", "smoke", "--out", str(tmp_path), "--address", "auto"]) == 1
+    assert main(["evaluate", str(PLANNER), "--task", "pass", "--address", "auto"]) == 1
+    assert capsys.readouterr().err.count("--address names a Ray cluster: add --backend ray.") == 2
+    assert not any(tmp_path.iterdir())
+
+
 @pytest.fixture(scope="module")
 def local_ray():
     """A local Ray of two CPUs, started by the test; ``--backend ray`` joins it."""
+    ray = pytest.importorskip("ray")  # here, not at collection: importing Ray takes seconds
     ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
     yield ray
     ray.shutdown()
