@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import tempfile
@@ -12,6 +13,7 @@ from pathlib import Path
 
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.algorithms.run_agent import agent_file
+from football_bench.cluster import FANNED_BATCH, add_backend_options, check_backend
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
 from football_bench.tasks import TASKS
@@ -57,19 +59,26 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
     from football_bench.tasks import get_task
 
     task = get_task(name)
+    backend, fanned = getattr(args, "backend", "local"), None
+    check_backend(backend, getattr(args, "address", None))
+    if backend == "ray":
+        from football_bench.evaluation.fanout import FannedAgent
+
+        fanned = functools.partial(FannedAgent, address=args.address)
     with agent_file(args.agent) as path:
         result = evaluate_file(
             path,
             task,
             seed=seed,
             engine=getattr(args, "engine", "fast"),
-            batch=args.batch,
+            batch=args.batch or (FANNED_BATCH if backend == "ray" else 1000),
             limits=limits_from_args(args),
             isolation=args.isolation,
             secrets=(args.hidden_seed_file, *secrets),
             progress=not args.quiet,
             where=str(args.agent),
             source=None if path == args.agent else args.agent,
+            agent_process=fanned,
         )
     return task, result
 
@@ -151,6 +160,9 @@ def _reproduce(args: argparse.Namespace) -> int:
         tasks=tuple(_tasks(args.task)),
         seeds=tuple(args.seeds) if args.seeds else None,
         report_only=args.report_only,
+        backend=args.backend,
+        address=args.address,
+        storage=args.storage,
     )
     if failed:
         print(f"football-bench: error: {len(failed)} runs failed: {', '.join(failed)}", file=sys.stderr)
@@ -290,10 +302,13 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--engine", choices=["fast", "mujoco"], default="fast", help="simulator engine (default fast)")
     ev.add_argument("--hidden", action="store_true", help="evaluate on the hidden seed (verified runs)")
     ev.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
-    ev.add_argument("--batch", type=int, default=1000, help="observations per `act` call (default 1000)")
+    ev.add_argument(
+        "--batch", type=int, help=f"observations per `act` call (default 1000; {FANNED_BATCH} with --backend ray)"
+    )
     ev.add_argument("--plots", type=Path, help="also write landing and reliability plots into this folder")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     add_agent_process_options(ev)
+    add_backend_options(ev, "the batches acted on by agent processes on the Ray workers (slow agents: the planner)")
     ev.set_defaults(run=_evaluate)
 
     tr = sub.add_parser(
@@ -329,11 +344,17 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--budget", choices=["smoke", "full"], required=True, help="smoke: minutes (CI); full: 300k each")
     rp.add_argument("--out", type=Path, help="runs folder (default results/reproduce-full or runs/reproduce-smoke)")
     rp.add_argument("--report", type=Path, help="markdown report (default docs/results.md for full, OUT/results.md)")
-    rp.add_argument("--jobs", type=int, default=1, help="training runs at once, the cores shared among them")
+    rp.add_argument(
+        "--jobs", type=int, default=1, help="training runs at once, the cores shared among them (local backend)"
+    )
     rp.add_argument("--algorithms", nargs="+", choices=REPRODUCED, help="a subset (default all)")
     rp.add_argument("--task", choices=[*tasks, "all"], default="all")
     rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")
     rp.add_argument("--report-only", action="store_true", help="train nothing; report the runs finished so far")
+    add_backend_options(rp, "each run a Ray task with one CPU")
+    rp.add_argument(
+        "--storage", metavar="PATH|URI", help="the runs folder every Ray node sees (default --out; file:// URIs too)"
+    )
     rp.set_defaults(run=_reproduce)
 
     rd = sub.add_parser("render", help="render an agent's kick(s) off-screen to .mp4, .gif or .png")
