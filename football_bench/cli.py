@@ -4,18 +4,23 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.algorithms.run_agent import agent_file
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
-from football_bench.tasks import TASKS
+from football_bench.tasks import TASKS, known_tasks, task_name
 from football_bench.version import __version__
+
+TRACEBACK_ENV = "FOOTBALL_BENCH_TRACEBACK"
+"""Set, an unexpected error shows its traceback rather than a one-line message."""
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -261,8 +266,19 @@ def _diagnose(args: argparse.Namespace) -> int:
     return 0
 
 
+def _task_option(parser: argparse.ArgumentParser, every: bool = True, **kwargs: Any) -> None:
+    """``--task``: a registered task by short name or id (``pass``, ``Pass-v0``); ``every``: or ``all``."""
+    parser.add_argument(
+        "--task",
+        type=task_name,
+        choices=[*TASKS, "all"] if every else list(TASKS),
+        default="all" if every else None,
+        help=f"the task, by name or id: {known_tasks()}" + (", or all (the default)" if every else ""),
+        **kwargs,
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
-    tasks = list(TASKS)
     parser = argparse.ArgumentParser(
         prog="football-bench",
         description="MuJoCo football-kick benchmark for immediate-return reinforcement learning.",
@@ -279,13 +295,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="check in seconds that an agent file follows the submission contract")
     validate.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
-    validate.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(validate)
     add_agent_process_options(validate)
     validate.set_defaults(run=_validate)
 
     ev = sub.add_parser("evaluate", help="evaluate an agent file under SPEC §7 (Re, t_a, R_r, R_r@50)")
     ev.add_argument("agent", type=Path, help="a Python file that defines `class Agent` (or a run's policy.pt)")
-    ev.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(ev)
     ev.add_argument("--out", type=Path, help="result JSON to write (with --task all: OUT.<task>.json for each task)")
     ev.add_argument("--engine", choices=["fast", "mujoco"], default="fast", help="simulator engine (default fast)")
     ev.add_argument("--hidden", action="store_true", help="evaluate on the hidden seed (verified runs)")
@@ -299,8 +315,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser(
         "train", help="train a learning agent (IRRL or an SB3 baseline) with validation, checkpoints and curves"
     )
-    tr.add_argument("algorithm", choices=TRAINABLE)
-    tr.add_argument("--task", choices=tasks, required=True)
+    tr.add_argument("algorithm", choices=TRAINABLE, help="irrl (the paper's algorithm) or an SB3 baseline")
+    _task_option(tr, every=False, required=True)
     tr.add_argument(
         "--setting",
         choices=["fast", "paper", "scratch"],
@@ -309,7 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("--config", type=Path, help="a TOML config instead of the default one")
     tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>[-<setting>]-seed<seed>)")
-    tr.add_argument("--seed", type=int)
+    tr.add_argument("--seed", type=int, help="training seed (default: the config's, 0)")
     tr.add_argument("--total-samples", type=int, help="training states (default: the config's, 300k)")
     tr.add_argument("--time-budget", type=float, help="wall-clock budget in seconds (default: the config's)")
     tr.add_argument("--eval-every", type=int, help="validation interval in training states (default: the config's)")
@@ -331,20 +347,25 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--report", type=Path, help="markdown report (default docs/results.md for full, OUT/results.md)")
     rp.add_argument("--jobs", type=int, default=1, help="training runs at once, the cores shared among them")
     rp.add_argument("--algorithms", nargs="+", choices=REPRODUCED, help="a subset (default all)")
-    rp.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(rp)
     rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")
     rp.add_argument("--report-only", action="store_true", help="train nothing; report the runs finished so far")
     rp.set_defaults(run=_reproduce)
 
     rd = sub.add_parser("render", help="render an agent's kick(s) off-screen to .mp4, .gif or .png")
     rd.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
-    rd.add_argument("--task", choices=tasks, required=True)
+    _task_option(rd, every=False, required=True)
     rd.add_argument("--seed", type=int, default=0, help="draws the state(s) and the flight parameters")
     rd.add_argument("--out", type=Path, required=True, help="kick.mp4, kick.gif or kick.png (the last frame)")
     rd.add_argument("--states", type=int, default=1, help="several kicks tiled in a montage")
-    rd.add_argument("--camera", choices=["side", "behind", "top"], default="side")
-    rd.add_argument("--width", type=int, default=640)
-    rd.add_argument("--height", type=int, default=480)
+    rd.add_argument(
+        "--camera",
+        choices=["side", "behind", "top"],
+        default="side",
+        help="side: across the kick (default); behind: from behind the ball; top: from above",
+    )
+    rd.add_argument("--width", type=int, default=640, help="pixels of the whole picture (default 640)")
+    rd.add_argument("--height", type=int, default=480, help="pixels of the whole picture (default 480)")
     add_agent_process_options(rd)
     rd.set_defaults(run=_render)
 
@@ -356,13 +377,18 @@ def build_parser() -> argparse.ArgumentParser:
     sm.set_defaults(run=_submit)
 
     lb = sub.add_parser("leaderboard", help="build the leaderboard, or verify an agent on the hidden seed")
-    lb.add_argument("action", choices=["build", "verify", "register-seed"])
+    lb.add_argument(
+        "action",
+        choices=["build", "verify", "register-seed"],
+        help="build: the site from the entries; verify: evaluate an agent on the hidden seed and sign its entry; "
+        "register-seed: make (or register) the hidden seed and signing key",
+    )
     lb.add_argument("agent", type=Path, nargs="?", help="with verify: the agent file")
-    lb.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(lb)
     lb.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
-    lb.add_argument("--batch", type=int, default=1000)
+    lb.add_argument("--batch", type=int, default=1000, help="with verify: observations per `act` call (default 1000)")
     lb.add_argument("--from", dest="from_url", metavar="URL", help="with build: first mirror a service's entries")
-    lb.add_argument("--quiet", action="store_true")
+    lb.add_argument("--quiet", action="store_true", help="with verify: no progress bar")
     lb.add_argument(
         "--signing-key", type=Path, help="with verify: the Ed25519 key (default: beside the hidden seed's file)"
     )
@@ -384,8 +410,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_serve_parser(sub)
 
     cmp = sub.add_parser("compare", help="paired comparison of two result files (difference in Re, McNemar)")
-    cmp.add_argument("a", type=Path)
-    cmp.add_argument("b", type=Path)
+    cmp.add_argument("a", type=Path, help="result file A (football-bench evaluate --out)")
+    cmp.add_argument("b", type=Path, help="result file B, of the same task, seed and protocol")
     cmp.set_defaults(run=_compare)
     return parser
 
@@ -405,9 +431,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (AgentError, ResultFileError, CompareError, RenderError, SubmitError, ValueError) as exc:
         print(f"football-bench: error: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # a file or folder of the command line that is missing, a folder, unreadable...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"football-bench: error: {where}{exc.strerror or exc}.", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("football-bench: interrupted; no partial result file was written.", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if os.environ.get(TRACEBACK_ENV):
+            raise
+        print(
+            f"football-bench: error: {type(exc).__name__}: {exc}\nThis is a bug of football-bench, not of your "
+            f"input: please report it with the command (set {TRACEBACK_ENV}=1 to see where it happened).",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -31,12 +31,10 @@ from football_bench.algorithms.config import irrl_settings
 from football_bench.algorithms.run_agent import agent_file
 from football_bench.constants import REPO_ROOT as REPO
 from football_bench.evaluation import PUBLIC, evaluate_file, read_result, write_result
-from football_bench.evaluation.report import NO_PAPER
+from football_bench.evaluation.report import NO_PAPER, ceiling_metrics
 from football_bench.tasks import TASKS, get_task
 
 ALGORITHMS = REPRODUCED
-CEILING_RESULTS = REPO / "leaderboard" / "entries" / "{task}" / "planner.self.json"
-"""The model-based ceiling of the report: its self-reported leaderboard entry (public seed)."""
 BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
 PAPER_TABLE5 = {"irrl": (2359, 4682), "ddpg": (3342, 6243), "ppo": (2408, 5455)}
 """Table 5: computing time of 300k steps [s] and network weights [KB]."""
@@ -362,8 +360,7 @@ def report(runs: list[Run], budget: Budget, out: Path, report_path: Path, media_
         if not by_algorithm:
             continue
         task_id = get_task(task).id
-        ceiling_file = Path(str(CEILING_RESULTS).format(task=task))
-        ceiling = read_result(ceiling_file)["metrics"]["Re"] if ceiling_file.is_file() else None
+        ceiling = (ceiling_metrics(task) or {}).get("Re")
         lines += [f"### {task_id}", "", header, "|" + "---|" * 14]
         for algorithm in ALGORITHMS:
             if algorithm in by_algorithm:

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from football_bench.cli import main
+from football_bench.evaluation.report import CEILING_RESULTS
 from football_bench.reproduce import (
     ALGORITHMS,
     BEGIN,
     BUDGETS,
-    CEILING_RESULTS,
     END,
     iqm_interval,
     plan,

@@ -26,7 +26,7 @@ from football_bench.evaluation.protocol import (
     PUBLIC,
     Seed,
 )
-from football_bench.evaluation.results import SCHEMA_NAME, SCHEMA_VERSION, seal
+from football_bench.evaluation.results import SCHEMA_NAME, SCHEMA_VERSION, seal, write_result
 from football_bench.evaluation.stats import wilson_interval
 from football_bench.physics import Engine
 from football_bench.tasks import Task, TaskEvent, get_task
@@ -56,6 +56,10 @@ class Result:
     @property
     def task_id(self) -> str:
         return self.doc["task"]["id"]
+
+    def save(self, path: str | Path) -> Path:
+        """Write the result file (validated, atomically; ``write_result``) to ``path``; returns it."""
+        return write_result(self.doc, path)
 
 
 def _environment() -> dict[str, Any]:
@@ -132,18 +136,20 @@ def evaluate(
     agent_sha256: str | None = None,
     act_batch: int = 1000,
     progress: bool = True,
+    quiet: bool = False,
     where: str | None = None,
     isolation: str = "none",
     on_progress: Callable[[float], None] | None = None,
 ) -> Result:
     """Evaluate ``agent`` (anything with ``act(obs) -> actions``) on ``task`` under SPEC §7.
 
-    The test states, reliability states and every flight's physical parameters come from
-    ``seed``; the same agent evaluated twice gives identical metrics and per-state outcomes.
-    ``isolation`` records where the agent ran: an object of this process is ``"none"`` (never
-    accepted as verified); :func:`football_bench.evaluation.sandbox.evaluate_file` runs agent
-    files in their own process. ``on_progress`` receives the fraction done (0 to 1). On a hidden
-    seed the result holds aggregates only, no per-state outcomes.
+        The test states, reliability states and every flight's physical parameters come from
+        ``seed``; the same agent evaluated twice gives identical metrics and per-state outcomes.
+        ``isolation`` records where the agent ran: an object of this process is ``"none"`` (never
+        accepted as verified); :func:`football_bench.evaluation.sandbox.evaluate_file` runs agent
+        files in their own process. ``quiet`` hides the progress bar (as ``progress=False``, the command
+    line's ``--quiet``). ``on_progress`` receives the fraction done (0 to 1). On a hidden
+        seed the result holds aggregates only, no per-state outcomes.
     """
     if isolation not in ISOLATION_LEVELS:
         raise ValueError(f"isolation must be one of {ISOLATION_LEVELS}, not {isolation!r}.")
@@ -171,7 +177,9 @@ def evaluate(
         if on_progress:
             on_progress(0.9 * acted / n_states)
 
-    with tqdm(total=n_states, desc=f"{task.id} agent", unit="state", disable=not progress, file=sys.stderr) as bar:
+    with tqdm(
+        total=n_states, desc=f"{task.id} agent", unit="state", disable=quiet or not progress, file=sys.stderr
+    ) as bar:
         test_actions = _act(agent, test_states, act_batch, where, bar, report)
         rel_actions = _act(agent, rel_states, act_batch, where, bar, lambda n: None)
         check_deterministic(agent, rel_states, rel_actions, where)

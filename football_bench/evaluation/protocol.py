@@ -67,6 +67,8 @@ def hidden_seed(seed_file: str | Path | None = None) -> Seed:
         path = Path(path).resolve()
         if path.is_relative_to(REPO_ROOT):
             raise ValueError(f"hidden seed file {path} lies inside the repository; keep it outside, never commit it.")
+        if path.is_dir():
+            raise ValueError(f"hidden seed file {path} is a folder; give the file holding the seed.")
         if not path.is_file():
             raise ValueError(f"hidden seed file {path} does not exist.")
         text, origin = path.read_text(), str(path)

@@ -2,12 +2,29 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
+from football_bench.constants import REPO_ROOT
+from football_bench.evaluation.results import ResultFileError, read_result
 from football_bench.evaluation.stats import PairedComparison
 from football_bench.tasks import get_task
 
 NO_PAPER = "the paper has no figures for this task"
+CEILING_RESULTS = REPO_ROOT / "leaderboard" / "entries" / "{task}" / "planner.self.json"
+"""The benchmark's own ceiling on a task: the model-based planner's self-reported leaderboard entry
+(public seed, ``agents/planner.py``)."""
+CEILING = "ceiling"
+"""The ceiling's column in the tables."""
+
+
+def ceiling_metrics(task_name: str) -> dict[str, Any] | None:
+    """The metrics of the ceiling's entry on ``task_name``; None where it has none (a new task, or an
+    installed package without the repository's leaderboard)."""
+    try:
+        return read_result(Path(str(CEILING_RESULTS).format(task=task_name)))["metrics"]
+    except ResultFileError:
+        return None
 
 
 def _pct(x: float | None) -> str:
@@ -18,25 +35,31 @@ def _num(x: float | None, fmt: str = ".4f") -> str:
     return "—" if x is None else format(x, fmt)
 
 
+def _paper_figures(metrics: dict[str, Any]) -> dict[str, float | None]:
+    """A result's metrics as the figures the paper reports (``Task.paper``'s keys)."""
+    return {"Re": metrics["Re"], "R_r": metrics["R_r"]["mean"], "t_a": metrics["t_a"]}
+
+
 def format_result(doc: dict[str, Any]) -> str:
     m = doc["metrics"]
-    task = doc["task"]["id"]
-    paper = get_task(task).paper or {}
+    task = get_task(doc["task"]["id"])
+    ceiling = ceiling_metrics(task.name)
+    columns = {**({CEILING: _paper_figures(ceiling)} if ceiling else {}), **(task.paper or {})}
     lo, hi = m["Re_ci95"]
     seed = doc["seed"]
     seed_text = (
         f"public seed {seed['value']}" if seed["kind"] == "public" else f"hidden seed {seed['fingerprint'][:12]}"
     )
     lines = [
-        f"{task} — agent {doc['agent']['name']} — {seed_text} — {doc['engine']['name']} engine "
+        f"{task.id} — agent {doc['agent']['name']} — {seed_text} — {doc['engine']['name']} engine "
         f"— agent isolation: {doc.get('isolation', 'unrecorded')} — {doc['run']['wall_time_s']:.2f} s",
         "",
-        f"{'metric':<26}{'this agent':>22}" + "".join(f"{name:>11}" for name in paper),
+        f"{'metric':<26}{'this agent':>22}" + "".join(f"{name:>11}" for name in columns),
         f"{'Re (1000 test states)':<26}{_pct(m['Re']) + f' [{100 * lo:.1f}, {100 * hi:.1f}]':>22}"
-        + "".join(f"{_pct(p['Re']):>11}" for p in paper.values()),
-        f"{'R_r mean':<26}{_pct(m['R_r']['mean']):>22}" + "".join(f"{_pct(p['R_r']):>11}" for p in paper.values()),
+        + "".join(f"{_pct(p['Re']):>11}" for p in columns.values()),
+        f"{'R_r mean':<26}{_pct(m['R_r']['mean']):>22}" + "".join(f"{_pct(p['R_r']):>11}" for p in columns.values()),
         f"{'t_a, all flights [s/m]':<26}{_num(m['t_a']):>22}"
-        + "".join(f"{_num(p['t_a']):>11}" for p in paper.values()),
+        + "".join(f"{_num(p['t_a']):>11}" for p in columns.values()),
         f"{'t_a, successes [s/m]':<26}{_num(m['t_a_success']):>22}",
         f"{'mean reward':<26}{m['mean_reward']:>22.4f}",
         f"{'R_r worst state':<26}{_pct(m['R_r']['worst']):>22}",
@@ -46,7 +69,15 @@ def format_result(doc: dict[str, Any]) -> str:
         + ", ".join(f"{label} {_pct(r)}" for label, r in zip(m["R_r"]["labels"], m["R_r"]["rates"], strict=True)),
         "test events: " + ", ".join(f"{k} {v}" for k, v in m["events"].items() if v),
         "Re interval: Wilson 95 %. "
-        + ("Paper columns: the paper's reported figures (SPEC §7)." if paper else f"No paper columns: {NO_PAPER}."),
+        + (
+            f"Column {CEILING}: the benchmark's own ceiling, the model-based planner's leaderboard entry "
+            "(agents/planner.py, public seed). "
+            if ceiling
+            else "No ceiling column: this task has no planner entry in the leaderboard. "
+        )
+        + (
+            "Paper columns: the paper's reported figures (SPEC §7)." if task.paper else f"No paper columns: {NO_PAPER}."
+        ),
     ]
     return "\n".join(lines)
 

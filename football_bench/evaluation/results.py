@@ -20,6 +20,8 @@ SCHEMA_NAME = "football-bench/result"
 SCHEMA_VERSION = 1
 MAX_RESULT_BYTES = 4 << 20
 """A result file is at most 4 MiB (a full public-seed result is about 0.2 MiB)."""
+RESULT_MODE = 0o644
+"""Result files are public: readable by all, writable by their owner."""
 
 
 class ResultFileError(Exception):
@@ -64,12 +66,14 @@ def seal(doc: dict[str, Any]) -> dict[str, Any]:
 
 def write_result(doc: dict[str, Any], path: str | Path) -> Path:
     """Validate and write ``doc`` to ``path`` atomically: an existing file is replaced only by a
-    complete, valid one, and an interrupted write leaves no partial file behind."""
+    complete, valid one, and an interrupted write leaves no partial file behind. The file's mode is
+    :data:`RESULT_MODE`."""
     path = Path(path)
     sealed = seal(doc)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, RESULT_MODE)  # mkstemp makes it owner-only; a result is for sharing
         with os.fdopen(fd, "w") as f:
             json.dump(sealed, f, indent=1, sort_keys=True)
             f.write("\n")

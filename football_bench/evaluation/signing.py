@@ -64,6 +64,10 @@ def load_signing_key(path: str | Path) -> Ed25519PrivateKey:
         raise ValueError(
             f"no signing key at {path}; `football-bench leaderboard register-seed` makes one beside the hidden seed."
         ) from None
+    except IsADirectoryError:
+        raise ValueError(f"signing key {path} is a folder; give the key's PEM file.") from None
+    except ValueError:
+        raise ValueError(f"{path} is not a PEM private key (empty or damaged); give the Ed25519 key's file.") from None
     if not isinstance(key, Ed25519PrivateKey):
         raise ValueError(f"{path} is not an Ed25519 private key.")
     return key

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
-from football_bench.tasks import TASKS
+from football_bench.tasks import TASKS, known_tasks, task_name
 
 DEFAULT_DATA = Path("service-data")
 DATABASE_ENV = "FOOTBALL_BENCH_DATABASE"
@@ -67,8 +67,8 @@ def _worker_options(parser: argparse.ArgumentParser) -> None:
 def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     serve = sub.add_parser("serve", help="the submission service: HTTP API, job queue, workers, live leaderboard")
     _common(serve)
-    serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=int, default=8000)
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1, this machine)")
+    serve.add_argument("--port", type=int, default=8000, help="port to listen on (default 8000)")
     serve.add_argument("--workers", type=int, default=1, help="worker processes started beside the server (default 1)")
     serve.add_argument("--max-upload-mb", type=float, default=16.0, help="largest upload (default 16)")
     serve.add_argument("--daily-limit", type=int, default=20, help="submissions per user in 24 hours (default 20)")
@@ -86,16 +86,22 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     worker.set_defaults(run=_worker)
     user = actions.add_parser("create-user", help="add a user and print their API token (shown once)")
     _common(user)
-    user.add_argument("name")
+    user.add_argument("name", help="the user's name: lower-case letters, digits, ., - and _")
     user.set_defaults(run=_create_user)
 
 
 def add_submit_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("to a submission service (SPEC §11)")
     group.add_argument("--server", help="the service's URL: upload the agent (.py, or .zip with its weights)")
-    group.add_argument("--task", choices=[*TASKS, "all"], default="all")
+    group.add_argument(
+        "--task",
+        type=task_name,
+        choices=[*TASKS, "all"],
+        default="all",
+        help=f"with --server: the task, by name or id: {known_tasks()}, or all (the default)",
+    )
     group.add_argument("--name", help="the agent's name on the leaderboard (default: the file's name)")
-    group.add_argument("--description", default="")
+    group.add_argument("--description", default="", help="with --server: a line about the agent on its entry")
     group.add_argument("--token-file", type=Path, help="file holding the API token (default: FOOTBALL_BENCH_TOKEN)")
     group.add_argument("--no-wait", action="store_true", help="print the job id and return")
 
@@ -136,6 +142,8 @@ def _logging() -> None:
 def _url(args: argparse.Namespace) -> str:
     from football_bench.service.db import database_url
 
+    if args.data.exists() and not args.data.is_dir():
+        raise ValueError(f"--data {args.data} is a file; give the service's folder (made when missing).")
     args.data.mkdir(parents=True, exist_ok=True)
     return database_url(args.database, args.data)
 

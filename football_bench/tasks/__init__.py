@@ -35,6 +35,15 @@ def get_task(name: str) -> Task:
     raise ValueError(f"unknown task {name!r}; known tasks: {known_tasks()}.")
 
 
+def task_name(text: str) -> str:
+    """The short name of the task ``text`` names in any form :func:`get_task` takes (``Pass-v0`` gives
+    ``pass``); ``text`` itself where it names none, so that the caller's own check refuses it."""
+    try:
+        return get_task(text).name
+    except ValueError:
+        return text
+
+
 def register_task(task: Task) -> Task:
     """Add ``task`` to ``TASKS`` (and so to every registry derived from it: its gymnasium id
     ``football_bench/<id>`` where gymnasium is installed); returns it. Its name must be lower-case
@@ -96,5 +105,6 @@ __all__ = [
     "mirror_actions",
     "on_register",
     "register_task",
+    "task_name",
     "time_reward",
 ]
