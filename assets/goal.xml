@@ -27,6 +27,13 @@
       <geom class="net" name="net_roof" pos="0 1 2.05" size="3.72 1.02 0.01" euler="24.2 0 0"/>
       <geom class="net" name="net_left" type="box" pos="-3.72 1 1.05" size="0.01 1 1.05"/>
       <geom class="net" name="net_right" type="box" pos="3.72 1 1.05" size="0.01 1 1.05"/>
+      <!-- View sites (group 5, hidden): a render frames the whole goal. -->
+      <site name="view_left_foot" group="5" pos="-3.72 0 0"/>
+      <site name="view_right_top" group="5" pos="3.72 0 2.56"/>
+      <site name="view_left_top" group="5" pos="-3.72 0 2.56"/>
+      <site name="view_right_foot" group="5" pos="3.72 0 0"/>
+      <site name="view_left_back" group="5" pos="-3.72 2 0"/>
+      <site name="view_right_back" group="5" pos="3.72 2 0"/>
     </body>
   </worldbody>
 </mujoco>

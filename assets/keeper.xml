@@ -19,6 +19,8 @@
       <geom name="keeper_arm_r" type="capsule" size="0.06" fromto="0.2 0 0.35 0.75 0 0.05" material="kit_keeper" contype="0" conaffinity="0"/>
       <geom name="keeper_glove_l" type="sphere" size="0.1" pos="-0.82 0 0.02" material="gloves_keeper" contype="0" conaffinity="0"/>
       <geom name="keeper_glove_r" type="sphere" size="0.1" pos="0.82 0 0.02" material="gloves_keeper" contype="0" conaffinity="0"/>
+      <site name="view_feet" group="5" pos="0 0 -1.0"/>
+      <site name="view_head" group="5" pos="0 0 0.84"/>
     </body>
   </worldbody>
 </mujoco>

@@ -12,6 +12,8 @@
       <geom name="runner_leg_r" type="capsule" size="0.08" fromto="0.11 0 0.08 0.11 0 0.88" material="shorts_runner" contype="0" conaffinity="0"/>
       <geom name="runner_torso" type="capsule" size="0.2" fromto="0 0 1.0 0 0 1.45" material="kit_runner" contype="0" conaffinity="0"/>
       <geom name="runner_head" type="sphere" size="0.12" pos="0 0 1.68" material="skin_runner" contype="0" conaffinity="0"/>
+      <site name="view_feet" group="5" pos="0 0 0"/>
+      <site name="view_head" group="5" pos="0 0 1.8"/>
     </body>
   </worldbody>
 </mujoco>

@@ -1,5 +1,5 @@
 <!-- Pass-v0: the runner starts on the centre spot (the world origin) and the ball takes off
-     5-30 m away. World frame: z up, SI units. MuJoCo's own fluid model is off: all
+     5-30 m away, kicked by the passer. World frame: z up, SI units. MuJoCo's own fluid model is off: all
      aerodynamics is the paper's, applied by football_bench's engine. -->
 <mujoco model="scene_pass">
   <compiler angle="degree"/>
@@ -13,12 +13,14 @@
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.72 0.92" rgb2="0.92 0.95 1.0" width="512" height="512"/>
     <model name="pitch" file="pitch.xml"/>
     <model name="runner" file="runner.xml"/>
+    <model name="passer" file="passer.xml"/>
     <model name="ball" file="ball.xml"/>
   </asset>
   <worldbody>
     <light name="sun" pos="20 -30 60" dir="-0.3 0.5 -1" directional="true" castshadow="true" diffuse="0.7 0.7 0.7"/>
     <frame><attach model="pitch" body="pitch" prefix="pitch/"/></frame>
     <frame><attach model="runner" body="runner" prefix="runner/"/></frame>
+    <frame><attach model="passer" body="passer" prefix="passer/"/></frame>
     <frame><attach model="ball" body="ball" prefix="ball/"/></frame>
   </worldbody>
 </mujoco>

@@ -22,6 +22,8 @@
       <body name="wall_p5" pos="1.125 0 0"><geom class="wall_legs"/><geom class="wall_torso"/><geom class="wall_head"/></body>
       <body name="wall_p6" pos="1.875 0 0"><geom class="wall_legs"/><geom class="wall_torso"/><geom class="wall_head"/></body>
       <body name="wall_p7" pos="2.625 0 0"><geom class="wall_legs"/><geom class="wall_torso"/><geom class="wall_head"/></body>
+      <site name="view_left_top" group="5" pos="-2.9 0 2.4"/>
+      <site name="view_right_top" group="5" pos="2.9 0 2.4"/>
     </body>
   </worldbody>
 </mujoco>

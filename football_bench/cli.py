@@ -165,10 +165,10 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def _render(args: argparse.Namespace) -> int:
     from football_bench.evaluation import AgentProcess, task_spec
-    from football_bench.render import check_media_path, render_kicks, write_media
+    from football_bench.render import STILL_SUFFIX, check_media_path, render_kicks, write_media
     from football_bench.tasks import get_task
 
-    check_media_path(args.out)
+    still = check_media_path(args.out).suffix.lower() == STILL_SUFFIX
     task = get_task(args.task)
     start = time.perf_counter()
     with (
@@ -186,13 +186,13 @@ def _render(args: argparse.Namespace) -> int:
             camera=args.camera,
             width=args.width,
             height=args.height,
+            last_only=still,
         )
     path = write_media(frames, args.out)
     elapsed = time.perf_counter() - start
-    print(
-        f"{path}: {len(frames)} frames of {frames[0].shape[1]}x{frames[0].shape[0]} "
-        f"({len(frames) / 30:.1f} s at 30 fps), rendered in {elapsed:.1f} s"
-    )
+    size = f"{frames[0].shape[1]}x{frames[0].shape[0]}"
+    length = "the last frame" if still else f"{len(frames)} frames ({len(frames) / 30:.1f} s at 30 fps)"
+    print(f"{path}: {length} of {size}, rendered in {elapsed:.1f} s")
     return 0
 
 

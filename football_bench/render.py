@@ -3,8 +3,11 @@ with OSMesa as the fallback.
 
 The scene files are what is drawn. The task places its scene's moving (mocap) bodies for a
 state and flight time (``Task.scene_poses``); the ball follows the engine's recorded
-trajectory, spinning with its decaying spin, with a fading trail. An overlay names the task,
-the state, the outcome, delta and the flight time.
+trajectory, spinning with its decaying spin, with a fading trail. The camera frames the whole
+flight and the scene's view sites (sites of group :data:`VIEW_SITE_GROUP`, e.g. a goal's
+posts and a player's feet and head), where they stand at take-off and at the end. An overlay,
+its text scaled to the picture, names the task and the state, the flight time, and at the end
+the outcome, delta and the flight's duration.
 """
 
 from __future__ import annotations
@@ -29,6 +32,14 @@ HOLD_S = 0.6
 TRAIL = 24
 """Trail spheres (one per frame) behind the ball, fading out."""
 CAMERAS = ("side", "behind", "top")
+CAMERA_FOVY_DEG = 45.0
+"""The cameras' vertical field of view."""
+VIEW_SITE_GROUP = 5
+"""A scene's sites of this group (hidden in the picture) mark what every render must frame."""
+VIEW_MARGIN = 1.12
+"""The framed points fill at most 1 / VIEW_MARGIN of the picture's width and height."""
+OVERLAY_SHARE = 0.25
+"""The overlay covers at most this share of the picture's height: lines that do not fit are left out."""
 GL_PACKAGES = {"egl": "libegl1 libegl-mesa0 libgl1-mesa-dri", "osmesa": "libosmesa6"}
 
 
@@ -84,31 +95,59 @@ class Camera:
     elevation: float
 
 
-def camera_for(name: str, start: np.ndarray, end: np.ndarray) -> Camera:
-    """``side`` (broadcast view across the kick), ``behind`` (from behind the ball along the
-    kick) or ``top`` (top-down), framing take-off and end points."""
+def camera_for(
+    name: str,
+    start: np.ndarray,
+    end: np.ndarray,
+    frame: np.ndarray | None = None,
+    aspect: float = 4 / 3,
+    fovy_deg: float = 45.0,
+) -> Camera:
+    """``side`` (broadcast view across the kick, which runs left to right), ``behind`` (from behind the ball
+    along the kick) or ``top`` (top-down), at the distance that frames take-off, end and the points ``frame``
+    ``(k, 3)`` [m] in a picture of ``aspect`` (width / height) with a vertical field of view ``fovy_deg``."""
     start, end = np.asarray(start, float), np.asarray(end, float)
     d = end[:2] - start[:2]
-    span = max(float(np.linalg.norm(d)), 8.0)
     heading = math.degrees(math.atan2(d[1], d[0])) if np.linalg.norm(d) > 1e-6 else 90.0
-    mid = 0.5 * (start + end)
-    if name == "side":
-        return Camera((mid[0], mid[1], 2.0), 0.75 * span + 6.0, heading - 90.0, -12.0)
-    if name == "behind":
-        return Camera((end[0], end[1], 1.5), 0.9 * span + 5.0, heading, -10.0)
-    if name == "top":
-        return Camera((mid[0], mid[1], 0.0), 1.3 * span + 8.0, heading - 90.0, -89.0)
-    raise ValueError(f"unknown camera {name!r}; choose one of {CAMERAS}.")
+    angles = {"side": (heading + 90.0, -22.0), "behind": (heading, -14.0), "top": (heading + 90.0, -89.0)}
+    if name not in angles:
+        raise ValueError(f"unknown camera {name!r}; choose one of {CAMERAS}.")
+    azimuth, elevation = angles[name]
+    points = np.vstack([start, end, *([] if frame is None else [np.asarray(frame, float).reshape(-1, 3)])])
+    a, e = math.radians(azimuth), math.radians(elevation)
+    forward = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    right = np.array([math.sin(a), -math.cos(a), 0.0])
+    up = np.cross(right, forward)
+    x, y = points @ right, points @ up
+    lookat = 0.5 * (x.min() + x.max()) * right + 0.5 * (y.min() + y.max()) * up + (points @ forward).mean() * forward
+    rel = points - lookat
+    t = math.tan(math.radians(fovy_deg) / 2)
+    # A point at depth (rel . forward + distance) is in the picture while |rel . right| <= depth t aspect.
+    distance = max(
+        float(np.max(VIEW_MARGIN * np.abs(rel @ right) / (t * aspect) - rel @ forward)),
+        float(np.max(VIEW_MARGIN * np.abs(rel @ up) / t - rel @ forward)),
+        3.0,
+    )
+    return Camera(tuple(float(v) for v in lookat), distance, azimuth, elevation)
 
 
 @dataclass(frozen=True)
 class Kick:
-    """One kick to draw: the state, the recorded ``(t, x, y, z)`` track, the take-off spin and outcome text."""
+    """One kick to draw: the state, the recorded ``(t, x, y, z)`` track, the take-off spin, the caption
+    (task and agent, the state) and the outcome's text (shown at the end)."""
 
     state: np.ndarray
     track: np.ndarray
     spin0: np.ndarray
-    caption: list[str]
+    caption: tuple[str, str]
+    verdict: str
+
+    def overlay_lines(self, t_s: float) -> list[str]:
+        """The overlay at flight time ``t_s``, most telling line first after the title: the outcome
+        only once the flight has ended."""
+        t_end = float(self.track[-1, 0])
+        status = f"{self.verdict} (end)" if t_s >= t_end else f"t = {t_s:.2f} s"
+        return [self.caption[0], status, self.caption[1]]
 
 
 def kicks_from_outcome(
@@ -128,11 +167,8 @@ def kicks_from_outcome(
                 state,
                 track,
                 spins[i],
-                [
-                    f"{task.id} | agent {agent_name}",
-                    state_text,
-                    f"{verdict}: {outcome.event_names()[i, 0]}, delta {outcome.delta[i, 0]:.3f}, flight {t_f:.2f} s",
-                ],
+                (f"{task.id} | agent {agent_name}", state_text),
+                f"{verdict}: {outcome.event_names()[i, 0]}, delta {outcome.delta[i, 0]:.3f}, flight {t_f:.2f} s",
             )
         )
     return kicks
@@ -144,6 +180,7 @@ class SceneRenderer:
     def __init__(self, task: Task, width: int = 640, height: int = 480) -> None:
         self.task, self.width, self.height = task, width, height
         self.model = mujoco.MjModel.from_xml_path(str(task.scene_xml))
+        self.model.vis.global_.fovy = CAMERA_FOVY_DEG
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width)
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, height)
         self.data = mujoco.MjData(self.model)
@@ -176,6 +213,20 @@ class SceneRenderer:
         d.qpos[self._ball_qpos : self._ball_qpos + 3] = ball_m
         d.qpos[self._ball_qpos + 3 : self._ball_qpos + 7] = [1, 0, 0, 0] if quat is None else quat
         mujoco.mj_forward(self.model, d)
+
+    def view_points(self) -> np.ndarray:
+        """Where the scene's view sites (group :data:`VIEW_SITE_GROUP`) are as last placed, ``(k, 3)`` [m]."""
+        return self.data.site_xpos[self.model.site_group == VIEW_SITE_GROUP].copy()
+
+    def camera(self, name: str, state: np.ndarray, track: np.ndarray) -> Camera:
+        """Camera ``name`` framing the flight ``track`` (rows of t, x, y, z) from ``state`` and the view sites
+        at take-off and at the end (this places the scene's bodies)."""
+        t_end, end = float(track[-1, 0]), track[-1, 1:4]
+        seen = []
+        for t in (0.0, t_end):
+            self.place(state, track[0, 1:4], t, end)
+            seen.append(self.view_points())
+        return camera_for(name, track[0, 1:4], end, np.vstack([track[:, 1:4], *seen]), self.width / self.height)
 
     def frame(self, camera: Camera, trail: np.ndarray | None = None) -> np.ndarray:
         cam = mujoco.MjvCamera()
@@ -212,14 +263,21 @@ def _ball_quat(spin0: np.ndarray, t: float) -> np.ndarray:
 
 
 def _overlay(frame: np.ndarray, lines: Sequence[str]) -> np.ndarray:
-    from PIL import Image, ImageDraw
+    """``frame`` with ``lines`` on a dark band at its top, the text sized to the picture (the longest line
+    fits its width where it can) and lines left out from the end where the band would cover more
+    than :data:`OVERLAY_SHARE` of it."""
+    from PIL import Image, ImageDraw, ImageFont
 
+    h, w = frame.shape[:2]
+    size = max(7, min(h // 32, int(w / (0.6 * max(len(line) for line in lines)))))
+    font = ImageFont.load_default(size=size)
+    step, pad = size + 3, max(2, size // 3)
+    lines = lines[: max(1, int((OVERLAY_SHARE * h - 2 * pad) // step))]
     image = Image.fromarray(frame)
     draw = ImageDraw.Draw(image, "RGBA")
-    height = 14 * len(lines) + 8
-    draw.rectangle([0, 0, frame.shape[1], height], fill=(0, 0, 0, 140))
+    draw.rectangle([0, 0, w, 2 * pad + step * len(lines)], fill=(0, 0, 0, 140))
     for i, line in enumerate(lines):
-        draw.text((6, 4 + 14 * i), line, fill=(255, 255, 255, 255))
+        draw.text((pad + 2, pad + step * i), line, fill=(255, 255, 255, 255), font=font)
     return np.asarray(image)
 
 
@@ -231,7 +289,7 @@ def kick_clip(
     track = kick.track
     t_end = float(track[-1, 0])
     times = np.arange(0.0, t_end + HOLD_S + 1e-9, 1.0 / fps)
-    cam = camera_for(camera, kick.state[:3], track[-1, 1:4])
+    cam = renderer.camera(camera, kick.state, track)
     lift = np.array([0.0, 0.0, C.NOMINAL_RADIUS_M])  # ball centre at z = 0 means touching the grass
     positions = np.column_stack([np.interp(np.minimum(times, t_end), track[:, 0], track[:, j]) for j in (1, 2, 3)])
     positions = np.maximum(positions + lift * (positions[:, 2:3] <= 0), positions)
@@ -242,8 +300,7 @@ def kick_clip(
         renderer.place(kick.state, positions[i], tf, track[-1, 1:4], _ball_quat(kick.spin0, tf))
         trail = positions[max(0, i - TRAIL) : i]
         frame = renderer.frame(cam, trail if len(trail) else None)
-        time_line = f"t = {tf:.2f} s" + ("  (end)" if t >= t_end else "")
-        frames.append(_overlay(frame, [*kick.caption, time_line]))
+        frames.append(_overlay(frame, kick.overlay_lines(tf)))
     return frames
 
 
@@ -265,6 +322,8 @@ def montage(clips: list[list[np.ndarray]]) -> list[np.ndarray]:
 
 
 MEDIA_SUFFIXES = (".mp4", ".gif", ".png")
+STILL_SUFFIX = ".png"
+"""The still picture: the last frame alone."""
 
 
 def check_media_path(path: str | Path) -> Path:
@@ -282,7 +341,7 @@ def write_media(frames: list[np.ndarray], path: str | Path, fps: int = FPS) -> P
     path = check_media_path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     suffix = path.suffix.lower()
-    if suffix == ".png":
+    if suffix == STILL_SUFFIX:
         iio.imwrite(path, frames[-1])
     elif suffix == ".gif":
         iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
@@ -302,8 +361,10 @@ def render_kicks(
     width: int = 640,
     height: int = 480,
     engine: str = "mujoco",
+    last_only: bool = False,
 ) -> list[np.ndarray]:
-    """Frames of ``n_states`` kicks of ``agent`` from states drawn with ``seed`` (tiled when several)."""
+    """Frames of ``n_states`` kicks of ``agent`` from states drawn with ``seed`` (tiled when several);
+    ``last_only``: the final frame alone, the only one rendered (a still picture)."""
     from football_bench.evaluation.contract import call_act
     from football_bench.tasks import action_to_kick
 
@@ -320,7 +381,7 @@ def render_kicks(
         width, height = width - width % 8, height - height % 8
     renderer = SceneRenderer(task, width, height)
     try:
-        clips = [kick_clip(renderer, kick, camera) for kick in kicks]
+        clips = [kick_clip(renderer, kick, camera, last_only=last_only) for kick in kicks]
     finally:
         renderer.close()
     return clips[0] if n_states == 1 else montage(clips)
@@ -336,7 +397,8 @@ def env_frames(task: Task, kick: dict[str, Any] | None, state: np.ndarray, last_
     if kick is None:
         s = np.asarray(state, dtype=float)
         renderer.place(s, s[:3] + [0, 0, C.NOMINAL_RADIUS_M], 0.0, s[:3])
-        return [renderer.frame(camera_for("side", s[:3], s[:3] + [0, 10, 0]))]
+        cam = camera_for("side", s[:3], s[:3] + [0, 10, 0], renderer.view_points(), renderer.width / renderer.height)
+        return [renderer.frame(cam)]
     from football_bench.tasks import action_to_kick
 
     outcome = kick["outcome"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,9 @@ from football_bench.evaluation import (
 )
 from football_bench.evaluation import results as results_module
 from football_bench.evaluation.protocol import HIDDEN_SEED_ENV, Seed
-from football_bench.tasks import get_task, kick_to_action
+from football_bench.evaluation.report import CEILING, CEILING_RESULTS, format_result
+from football_bench.evaluation.results import RESULT_MODE
+from football_bench.tasks import TASKS, get_task, kick_to_action
 
 AGENTS = AGENTS_DIR
 BIG_SEED = 2**100 + 12345
@@ -97,8 +100,14 @@ def test_same_agent_twice_gives_identical_results(agent_file, tmp_path):
     assert docs[0]["agent"]["sha256"] == docs[1]["agent"]["sha256"]
 
 
-def test_python_api_with_an_in_memory_agent():
-    result = football_bench.evaluate(FixedKick(), "chip", progress=False)
+def test_python_api_with_an_in_memory_agent(tmp_path, capsys):
+    """An object with ``act`` evaluated quietly (no progress bar) by task id; ``Result.save`` writes its file
+    (mode 0644, for sharing)."""
+    result = football_bench.evaluate(FixedKick(), "Chip-v0", quiet=True)
+    assert capsys.readouterr().err == ""
+    path = result.save(tmp_path / "sub" / "r.json")
+    assert read_result(path) == result.doc
+    assert stat.S_IMODE(path.stat().st_mode) == RESULT_MODE == 0o644
     m = result.metrics
     assert 0.0 < m["Re"] < 1.0 and m["Re_ci95"][0] <= m["Re"] <= m["Re_ci95"][1]
     assert m["R_r"]["rates"][1] > 0.9  # the dr = 2 reliability state: this kick goes over, into the goal
@@ -319,3 +328,13 @@ def test_agent_file_named_in_result_relative_to_repo(tmp_path):
         "sha256": __import__("hashlib").sha256((AGENTS / "random.py").read_bytes()).hexdigest(),
     }
     assert Path(doc["agent"]["file"]).name == "random.py"
+
+
+def test_the_table_shows_the_benchmarks_ceiling_beside_the_papers():
+    """Every task with a planner entry gets the ceiling column, holding that entry's Re."""
+    for task in TASKS.values():
+        doc = read_result(Path(str(CEILING_RESULTS).format(task=task.name)))
+        header, re_row = format_result(doc).splitlines()[2:4]
+        columns = header.split()[3:]  # after "metric", "this", "agent"
+        assert columns[0] == CEILING and len(columns) == 1 + len(task.paper or {})
+        assert re_row.split("]")[1].split()[:2] == [f"{100 * doc['metrics']['Re']:.1f}", "%"]

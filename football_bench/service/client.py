@@ -27,6 +27,8 @@ def read_token(token_file: Path | None) -> str:
             token = token_file.read_text().strip()
         except OSError as exc:
             raise ServiceError(f"--token-file {token_file}: {exc.strerror}.") from None
+        if not token:
+            raise ServiceError(f"--token-file {token_file} is empty; put the API token in it.")
     else:
         token = os.environ.get(TOKEN_ENV, "").strip()
     if not token:

@@ -10,6 +10,7 @@ Pieces: :meth:`PassTask.sample_states` (initialize), the state itself is the obs
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -22,7 +23,8 @@ from football_bench.tasks.base import EndView, KickLaw, Outcome, Outline, Pose, 
 from football_bench.tasks.xp import Array, Flights, Params, array_namespace
 
 RUNNER_BODY = "runner/runner"
-"""The scene's mocap body that ``scene_poses`` moves."""
+PASSER_BODY = "passer/passer"
+"""The scene's mocap bodies that ``scene_poses`` places."""
 DISTANCE_RANGE_M = (5.0, 30.0)
 MAX_RUNNER_SPEED_MPS = 10.0
 SUCCESS_DELTA = 0.05
@@ -125,8 +127,15 @@ class PassTask(Task):
         return np.array([[*RELIABILITY_BALL_M, vx, vy] for vx, vy in RELIABILITY_RUNS_MPS])
 
     def scene_poses(self, state: np.ndarray, t_s: float, end_m: np.ndarray) -> dict[str, Pose]:
-        """The runner, on his straight run from the origin."""
-        return {RUNNER_BODY: Pose((float(state[3] * t_s), float(state[4] * t_s), 0.0))}
+        """The runner, on his straight run from the origin; the passer at the take-off point, turned to
+        where the ball goes."""
+        heading = math.atan2(end_m[1] - state[1], end_m[0] - state[0])
+        return {
+            RUNNER_BODY: Pose((float(state[3] * t_s), float(state[4] * t_s), 0.0)),
+            PASSER_BODY: Pose(
+                (float(state[0]), float(state[1]), 0.0), (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
+            ),
+        }
 
     def kick_laws(self) -> dict[str, KickLaw]:
         return {"heuristic": spinless(pass_kicks)}
