@@ -267,7 +267,7 @@ def _diagnose(args: argparse.Namespace) -> int:
 
 
 def _task_option(parser: argparse.ArgumentParser, every: bool = True, **kwargs: Any) -> None:
-    """``--task``: a registered task by short name or id (``pass``, ``Pass-v0``); ``every``: or ``all``."""
+    """``--task``: a registered task by short name or versioned id (``TASKS``); ``every``: or ``all``."""
     parser.add_argument(
         "--task",
         type=task_name,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import imageio.v3 as iio
+import mujoco
 import numpy as np
 import pytest
 
@@ -13,7 +14,18 @@ from football_bench.evaluation import evaluate
 from football_bench.evaluation.contract import task_spec
 from football_bench.kicks import HeuristicAgent
 from football_bench.plots import evaluation_plots
-from football_bench.render import FPS, HOLD_S, SceneRenderer, camera_for, render_kicks
+from football_bench.render import (
+    CAMERAS,
+    FPS,
+    HOLD_S,
+    OVERLAY_SHARE,
+    Kick,
+    SceneRenderer,
+    _overlay,
+    camera_for,
+    kicks_from_outcome,
+    render_kicks,
+)
 from football_bench.tasks import TASKS, get_task, kick_to_action
 
 AGENTS = AGENTS_DIR
@@ -180,3 +192,113 @@ def test_missing_gl_names_the_packages(monkeypatch):
     monkeypatch.setattr(render.mujoco, "Renderer", lambda *a, **k: (_ for _ in ()).throw(OSError("libEGL.so.1")))
     with pytest.raises(render.RenderError, match=r"libegl1 libegl-mesa0 libgl1-mesa-dri.*libosmesa6"):
         SceneRenderer(get_task("pass"), 64, 48)
+
+
+@pytest.mark.slow
+def test_a_still_renders_its_last_frame_only():
+    """A PNG needs one frame: ``last_only`` renders only the end of the flight, with the outcome."""
+    task = get_task("pass")
+    (frame,) = render_kicks(task, HeuristicAgent(task_spec(task)), "heuristic", width=64, height=48, last_only=True)
+    assert frame.shape == (48, 64, 3) and frame.std() > 5
+
+
+def _band_rows(frame: np.ndarray) -> int:
+    """Rows of the overlay's dark band over a white picture."""
+    return int((frame[:, :, 0].mean(axis=1) < 200).sum())
+
+
+def test_the_overlay_scales_with_the_picture():
+    """Its text grows with the picture, and in a small tile (a 2 x 2 montage of 320 x 240) it keeps to a
+    quarter of the tile, the outcome line kept, the state line left out."""
+    lines = ["Chip-v0 | agent heuristic", "SUCCESS: goal_plane, delta 0.105, flight 0.62 s (end)", "x0=5.5, y0=-22.3"]
+    big = _overlay(np.full((480, 640, 3), 255, np.uint8), lines)
+    tile = _overlay(np.full((120, 160, 3), 255, np.uint8), lines)
+    assert _band_rows(big) <= OVERLAY_SHARE * 480 and _band_rows(tile) <= OVERLAY_SHARE * 120
+    assert _band_rows(big) > 2 * _band_rows(tile)
+    blank = _overlay(np.full((120, 160, 3), 255, np.uint8), lines[:2])
+    assert np.array_equal(tile, blank)  # the third line did not fit the tile
+
+
+def test_the_outcome_shows_only_at_the_end():
+    track = np.array([[0.0, 0.0, -20.0, 0.0], [0.5, 0.0, -10.0, 2.0], [1.0, 0.0, 0.0, 1.0]])
+    kick = Kick(np.zeros(4), track, np.zeros(3), ("Shot-v0 | agent a", "x0=0.0"), "SUCCESS: goal_plane")
+    for t in (0.0, 0.5, 0.99):
+        assert not any("SUCCESS" in line for line in kick.overlay_lines(t))
+        assert f"t = {t:.2f} s" in kick.overlay_lines(t)
+    assert "SUCCESS: goal_plane (end)" in kick.overlay_lines(1.0)
+
+
+def _in_picture(renderer: SceneRenderer, camera, points: np.ndarray) -> np.ndarray:
+    """Whether ``points`` lie in the picture of ``camera``, by MuJoCo's own camera (its pose and frustum)."""
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = camera.lookat
+    cam.distance, cam.azimuth, cam.elevation = camera.distance, camera.azimuth, camera.elevation
+    renderer.renderer.update_scene(renderer.data, camera=cam)
+    gl = renderer.renderer.scene.camera[0]
+    forward, up = np.array(gl.forward), np.array(gl.up)
+    rel = points - np.array(gl.pos)
+    depth = rel @ forward
+    half_h = (gl.frustum_top - gl.frustum_bottom) / 2 / gl.frustum_near
+    half_w = half_h * renderer.width / renderer.height
+    return (depth > 0) & (np.abs(rel @ np.cross(forward, up)) <= half_w * depth) & (np.abs(rel @ up) <= half_h * depth)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(TASKS))
+def test_every_camera_frames_take_off_flight_and_scene(name):
+    """Each camera of each task's scene shows the take-off, the whole flight, its end and every view site
+    (a goal's posts and net, the players' feet and heads) at take-off and at the end."""
+    task = get_task(name)
+    renderer = SceneRenderer(task, 160, 120)
+    rng = np.random.default_rng(5)
+    states = np.vstack([task.reliability_states(), task.sample_states(rng, 3)])
+    outcome, flights = task.fly(states, HeuristicAgent(task_spec(task)).act(states), rng, record=True)
+    kicks = kicks_from_outcome(task, states, np.zeros((len(states), 3)), outcome, flights.trajectories, "h")
+    try:
+        for kick in kicks:
+            for camera in CAMERAS:
+                cam = renderer.camera(camera, kick.state, kick.track)
+                seen = []
+                for t in (0.0, float(kick.track[-1, 0])):
+                    renderer.place(kick.state, kick.track[0, 1:4], t, kick.track[-1, 1:4])
+                    seen.append(renderer.view_points())
+                assert len(seen[0]) >= 2
+                points = np.vstack([kick.track[:, 1:4], *seen])
+                assert _in_picture(renderer, cam, points).all(), (camera, kick.state)
+                assert not _in_picture(renderer, cam, points + [0.0, 0.0, 100.0]).any()  # the check can fail
+    finally:
+        renderer.close()
+
+
+@pytest.mark.slow
+def test_the_passer_stands_at_take_off_turned_to_the_kick():
+    task = get_task("pass")
+    renderer = SceneRenderer(task, 64, 48)
+    passer = renderer.model.body("passer/passer").id
+    state, end = np.array([-3.0, 20.0, 0.0, 2.0, 0.0]), np.array([1.0, 4.0, 0.0])
+    renderer.place(state, state[:3], 0.0, end)
+    np.testing.assert_allclose(renderer.data.xpos[passer], [-3.0, 20.0, 0.0])
+    facing = renderer.data.xmat[passer].reshape(3, 3)[:, 0]  # his frame's +x is the kick's direction
+    np.testing.assert_allclose(facing, [4.0, -16.0, 0.0] / np.hypot(4.0, 16.0), atol=1e-9)
+    renderer.close()
+
+
+@pytest.mark.slow
+def test_rgb_array_is_drawn_once_per_kick(monkeypatch):
+    """Rendering again after a kick returns the same picture without drawing it again; the next kick draws."""
+    drawn = []
+    frame = SceneRenderer.frame
+    monkeypatch.setattr(SceneRenderer, "frame", lambda self, *a, **k: drawn.append(1) or frame(self, *a, **k))
+    task = get_task("pass")
+    env = gym.make(f"football_bench/{task.id}", render_mode="rgb_array")
+    obs, _ = env.reset(seed=2)
+    env.step(HeuristicAgent(task_spec(task)).act(obs[None])[0])
+    first = env.render()
+    assert np.array_equal(first, env.render()) and np.array_equal(first, env.render()) and len(drawn) == 1
+    first[:] = 0  # a caller's copy: the kept picture is untouched
+    assert env.render().std() > 5 and len(drawn) == 1
+    obs, _ = env.reset()
+    env.step(HeuristicAgent(task_spec(task)).act(obs[None])[0])
+    env.render()
+    assert len(drawn) == 2
