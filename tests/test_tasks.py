@@ -295,9 +295,11 @@ def test_keeper_does_not_move_for_a_ball_inside_his_reach():
     assert pose.pos == (0.0, 0.0, 1.0) and pose.quat == (1.0, 0.0, 0.0, 0.0)
 
 
-def test_scene_poses_of_the_runner_and_the_wall():
+def test_scene_poses_of_the_runner_the_passer_and_the_wall():
+    half = np.sqrt(0.5)  # the passer turned 90 degrees, to the kick along +y
     assert PASS.scene_poses(np.array([0, -20, 0, 6, -3.0]), 0.5, np.zeros(3)) == {
-        "runner/runner": Pose((3.0, -1.5, 0.0))
+        "runner/runner": Pose((3.0, -1.5, 0.0)),
+        "passer/passer": Pose((0.0, -20.0, 0.0), (pytest.approx(half), 0.0, 0.0, pytest.approx(half))),
     }
     (wall,) = CHIP.scene_poses(np.array(CHIP_STATE), 1.0, np.zeros(3)).values()
     assert wall.pos == (0.0, -10.85, 0.0)
