@@ -416,6 +416,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+OUTPUTS = {
+    "evaluate": {"out": "file", "plots": "folder"},
+    "render": {"out": "file"},
+    "train": {"out": "folder"},
+    "reproduce": {"out": "folder", "report": "file"},
+    "diagnose": {"out": "folder"},
+}
+"""Each command's outputs by option, a file or a folder: checked before any work is done."""
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """A ``ValueError`` for an output that is a folder where a file is written, or the other way round."""
+    for name, kind in OUTPUTS.get(args.command, {}).items():
+        path = getattr(args, name, None)
+        if path is not None and kind == "file" and path.is_dir():
+            raise ValueError(f"--{name} {path} is a folder; give the name of the file to write.")
+        if path is not None and kind == "folder" and path.exists() and not path.is_dir():
+            raise ValueError(f"--{name} {path} is a file; give a folder (made when missing).")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     for name in ("kicks", "flights", "batch", "states", "width", "height", "eval_every", "validation_states", "jobs"):
@@ -427,6 +447,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from football_bench.render import RenderError
 
     try:
+        _check_outputs(args)
         return args.run(args)
     except (AgentError, ResultFileError, CompareError, RenderError, SubmitError, ValueError) as exc:
         print(f"football-bench: error: {exc}", file=sys.stderr)

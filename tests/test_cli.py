@@ -56,8 +56,9 @@ def _seed_file(tmp: Path) -> Path:
     return path
 
 
-# Each command with the file it reads in place of F; the kinds of bad file it must refuse (a missing
-# --data folder or hidden seed file is one these commands make, so those are left out).
+# Each command with the file it reads (or writes) in place of f; the kinds of bad file it must refuse,
+# all three where none are named (a missing --data folder or hidden seed file is one these commands
+# make, so those are left out).
 COMMANDS: dict[str, tuple[Callable[[Path, str], list[str]], tuple[str, ...]]] = {
     "validate": (lambda tmp, f: ["validate", f, "--task", TASK], ("missing", "folder", "empty")),
     "evaluate": (lambda tmp, f: ["evaluate", f, "--task", TASK, "--quiet", "--out", str(tmp / "r.json")], ()),
@@ -92,9 +93,34 @@ COMMANDS: dict[str, tuple[Callable[[Path, str], list[str]], tuple[str, ...]]] = 
     ),
     "serve create-user --data": (lambda tmp, f: ["serve", "create-user", "bob", "--data", f], ("empty",)),
     "serve --data": (lambda tmp, f: ["serve", "--data", f, "--port", "9", "--workers", "0"], ("empty",)),
+    # Outputs: a folder where a file is written, or a file where a folder is, refused before any work.
+    "evaluate --out": (lambda tmp, f: ["evaluate", AGENT, "--task", TASK, "--quiet", "--out", f], ("folder",)),
+    "evaluate --plots": (lambda tmp, f: ["evaluate", AGENT, "--task", TASK, "--quiet", "--plots", f], ("empty",)),
+    "render --out": (lambda tmp, f: ["render", AGENT, "--task", TASK, "--out", f], ("folder",)),
+    "train --out": (lambda tmp, f: ["train", "irrl", "--task", TASK, "--out", f], ("empty",)),
+    "reproduce --out": (lambda tmp, f: ["reproduce", "--budget", "smoke", "--report-only", "--out", f], ("empty",)),
+    "reproduce --report": (
+        lambda tmp, f: ["reproduce", "--budget", "smoke", "--report-only", "--report", f],
+        ("folder",),
+    ),
+    "diagnose --out": (lambda tmp, f: ["diagnose", str(AGENTS_DIR), "--out", f], ("empty",)),
 }
 AGENT_PROCESS = ("validate", "evaluate", "render")
 """An empty agent file is refused by the agent's own process (seconds to start): those cases are slow."""
+AGENT_PROCESS = ("validate", "evaluate", "render")
+"""An empty agent file is refused by the agent's own process (seconds to start): those cases are slow."""
+# Outputs: a file written where a folder is (or a folder where a file is), refused before any work.
+OUTPUT_CASES = {
+    "evaluate --out": (["evaluate", AGENT, "--task", TASK, "--quiet", "--out"], "folder"),
+    "evaluate --plots": (["evaluate", AGENT, "--task", TASK, "--quiet", "--plots"], "empty"),
+    "render --out": (["render", AGENT, "--task", TASK, "--out"], "folder"),
+    "train --out": (["train", "irrl", "--task", TASK, "--out"], "empty"),
+    "reproduce --out": (["reproduce", "--budget", "smoke", "--report-only", "--out"], "empty"),
+    "reproduce --report": (["reproduce", "--budget", "smoke", "--report-only", "--report"], "folder"),
+    "diagnose --out": (["diagnose", str(AGENTS_DIR), "--out"], "empty"),
+}
+for _name, (_argv, _kind) in OUTPUT_CASES.items():
+    COMMANDS[_name] = ((lambda argv: lambda tmp, f: [*argv, f])(_argv), (_kind,))
 CASES = [
     pytest.param(
         command,

@@ -14,7 +14,7 @@ NO_PAPER = "the paper has no figures for this task"
 CEILING_RESULTS = REPO_ROOT / "leaderboard" / "entries" / "{task}" / "planner.self.json"
 """The benchmark's own ceiling on a task: the model-based planner's self-reported leaderboard entry
 (public seed, ``agents/planner.py``)."""
-CEILING = "ceiling"
+CEILING = "planner"
 """The ceiling's column in the tables."""
 
 
