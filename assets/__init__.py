@@ -1,1 +1,1 @@
-"""The MJCF scenes and parts (pitch, goal, wall, runner, ball), shipped inside the package."""
+"""The MJCF scenes and parts (pitch, goal, wall, runner, passer, keeper, ball), shipped inside the package."""
