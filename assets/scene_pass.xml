@@ -14,13 +14,13 @@
     <model name="pitch" file="pitch.xml"/>
     <model name="runner" file="runner.xml"/>
     <model name="passer" file="passer.xml"/>
-    <model name="ball" file="ball.xml"/>
   </asset>
   <worldbody>
     <light name="sun" pos="20 -30 60" dir="-0.3 0.5 -1" directional="true" castshadow="true" diffuse="0.7 0.7 0.7"/>
     <frame><attach model="pitch" body="pitch" prefix="pitch/"/></frame>
     <frame><attach model="runner" body="runner" prefix="runner/"/></frame>
     <frame><attach model="passer" body="passer" prefix="passer/"/></frame>
-    <frame><attach model="ball" body="ball" prefix="ball/"/></frame>
   </worldbody>
+  <!-- The ball without a prefix: its body is "ball", as dm_control users look it up. -->
+  <include file="ball.xml"/>
 </mujoco>
