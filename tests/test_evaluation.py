@@ -31,7 +31,7 @@ from football_bench.evaluation import (
 )
 from football_bench.evaluation import results as results_module
 from football_bench.evaluation.protocol import HIDDEN_SEED_ENV, Seed
-from football_bench.evaluation.report import CEILING, CEILING_RESULTS, format_result
+from football_bench.evaluation.report import CEILING, CEILING_RESULTS, ceiling_metrics, format_result
 from football_bench.evaluation.results import RESULT_MODE
 from football_bench.tasks import TASKS, get_task, kick_to_action
 
@@ -331,7 +331,9 @@ def test_agent_file_named_in_result_relative_to_repo(tmp_path):
 
 
 def test_the_table_shows_the_benchmarks_ceiling_beside_the_papers():
-    """Every task with a planner entry gets the ceiling column, holding that entry's Re."""
+    """Every task with a planner entry gets the ceiling column, holding that entry's Re; a task without one
+    gets none."""
+    assert ceiling_metrics("nosuchtask") is None
     for task in TASKS.values():
         doc = read_result(Path(str(CEILING_RESULTS).format(task=task.name)))
         header, re_row = format_result(doc).splitlines()[2:4]
