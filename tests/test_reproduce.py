@@ -12,11 +12,11 @@ from scipy import stats
 
 from football_bench import over_seeds
 from football_bench.cli import main
+from football_bench.evaluation.report import CEILING_RESULTS
 from football_bench.reproduce import (
     ALGORITHMS,
     BEGIN,
     BUDGETS,
-    CEILING_RESULTS,
     END,
     plan,
     trains_on,
