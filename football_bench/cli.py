@@ -3,21 +3,28 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
+import os
 import sys
 import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from football_bench.aero_validation import add_validate_physics_parser
 from football_bench.algorithms import REPRODUCED, TRAINABLE
 from football_bench.algorithms.run_agent import agent_file
+from football_bench.cluster import FANNED_BATCH, add_backend_options, check_backend
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.physics.aero import AERO_NAMES, DEFAULT_AERO
 from football_bench.service.commands import add_serve_parser, add_submit_options, submit_to_server
-from football_bench.tasks import TASKS
+from football_bench.tasks import TASKS, known_tasks, task_name
 from football_bench.version import __version__
+
+TRACEBACK_ENV = "FOOTBALL_BENCH_TRACEBACK"
+"""Set, an unexpected error shows its traceback rather than a one-line message."""
 
 
 def _study(args: argparse.Namespace) -> int:
@@ -59,6 +66,12 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
     from football_bench.tasks import get_task
 
     task = get_task(name)
+    backend, fanned = getattr(args, "backend", "local"), None
+    check_backend(backend, getattr(args, "address", None))
+    if backend == "ray":
+        from football_bench.evaluation.fanout import FannedAgent
+
+        fanned = functools.partial(FannedAgent, address=args.address)
     with agent_file(args.agent) as path:
         result = evaluate_file(
             path,
@@ -66,13 +79,14 @@ def _evaluate_file(args: argparse.Namespace, name: str, seed, secrets=()):
             seed=seed,
             engine=getattr(args, "engine", "fast"),
             aero=getattr(args, "aero", DEFAULT_AERO),
-            batch=args.batch,
+            batch=args.batch or (FANNED_BATCH if backend == "ray" else 1000),
             limits=limits_from_args(args),
             isolation=args.isolation,
             secrets=(args.hidden_seed_file, *secrets),
             progress=not args.quiet,
             where=str(args.agent),
             source=None if path == args.agent else args.agent,
+            agent_process=fanned,
         )
     return task, result
 
@@ -136,9 +150,11 @@ def _train(args: argparse.Namespace) -> int:
     if config.task != args.task:
         raise ValueError(f"{args.config} is a config for {config.task!r}, not {args.task!r}.")
     out = args.out or Path("runs") / f"{args.algorithm}-{label}-seed{config.seed}"
-    summary = train(config, out, resume=args.resume, progress=not args.quiet)
-    print(json.dumps(summary, indent=1))
-    print(f"run written to {out}")
+    summary = train(config, out, resume=args.resume, progress=not args.quiet, wandb=args.wandb)
+    from football_bench.algorithms.train import format_summary
+
+    print(format_summary(summary))
+    print(f"run written to {out} (summary.json; TensorBoard: tensorboard --logdir {out})")
     return 0
 
 
@@ -154,6 +170,9 @@ def _reproduce(args: argparse.Namespace) -> int:
         tasks=tuple(_tasks(args.task)),
         seeds=tuple(args.seeds) if args.seeds else None,
         report_only=args.report_only,
+        backend=args.backend,
+        address=args.address,
+        storage=args.storage,
     )
     if failed:
         print(f"football-bench: error: {len(failed)} runs failed: {', '.join(failed)}", file=sys.stderr)
@@ -163,10 +182,10 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def _render(args: argparse.Namespace) -> int:
     from football_bench.evaluation import AgentProcess, task_spec
-    from football_bench.render import check_media_path, render_kicks, write_media
+    from football_bench.render import STILL_SUFFIX, check_media_path, render_kicks, write_media
     from football_bench.tasks import get_task
 
-    check_media_path(args.out)
+    still = check_media_path(args.out).suffix.lower() == STILL_SUFFIX
     task = get_task(args.task)
     start = time.perf_counter()
     with (
@@ -184,13 +203,13 @@ def _render(args: argparse.Namespace) -> int:
             camera=args.camera,
             width=args.width,
             height=args.height,
+            last_only=still,
         )
     path = write_media(frames, args.out)
     elapsed = time.perf_counter() - start
-    print(
-        f"{path}: {len(frames)} frames of {frames[0].shape[1]}x{frames[0].shape[0]} "
-        f"({len(frames) / 30:.1f} s at 30 fps), rendered in {elapsed:.1f} s"
-    )
+    size = f"{frames[0].shape[1]}x{frames[0].shape[0]}"
+    length = "the last frame" if still else f"{len(frames)} frames ({len(frames) / 30:.1f} s at 30 fps)"
+    print(f"{path}: {length} of {size}, rendered in {elapsed:.1f} s")
     return 0
 
 
@@ -264,8 +283,19 @@ def _diagnose(args: argparse.Namespace) -> int:
     return 0
 
 
+def _task_option(parser: argparse.ArgumentParser, every: bool = True, **kwargs: Any) -> None:
+    """``--task``: a registered task by short name or versioned id (``TASKS``); ``every``: or ``all``."""
+    parser.add_argument(
+        "--task",
+        type=task_name,
+        choices=[*TASKS, "all"] if every else list(TASKS),
+        default="all" if every else None,
+        help=f"the task, by name or id: {known_tasks()}" + (", or all (the default)" if every else ""),
+        **kwargs,
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
-    tasks = list(TASKS)
     parser = argparse.ArgumentParser(
         prog="football-bench",
         description="MuJoCo football-kick benchmark for immediate-return reinforcement learning.",
@@ -282,7 +312,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     validate = sub.add_parser("validate", help="check in seconds that an agent file follows the submission contract")
     validate.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
-    validate.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(validate)
     add_agent_process_options(validate)
     validate.set_defaults(run=_validate)
 
@@ -290,7 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ev = sub.add_parser("evaluate", help="evaluate an agent file under SPEC §7 (Re, t_a, R_r, R_r@50)")
     ev.add_argument("agent", type=Path, help="a Python file that defines `class Agent` (or a run's policy.pt)")
-    ev.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(ev)
     ev.add_argument("--out", type=Path, help="result JSON to write (with --task all: OUT.<task>.json for each task)")
     ev.add_argument("--engine", choices=["fast", "mujoco"], default="fast", help="simulator engine (default fast)")
     ev.add_argument(
@@ -301,17 +331,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--hidden", action="store_true", help="evaluate on the hidden seed (verified runs)")
     ev.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
-    ev.add_argument("--batch", type=int, default=1000, help="observations per `act` call (default 1000)")
+    ev.add_argument(
+        "--batch", type=int, help=f"observations per `act` call (default 1000; {FANNED_BATCH} with --backend ray)"
+    )
     ev.add_argument("--plots", type=Path, help="also write landing and reliability plots into this folder")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     add_agent_process_options(ev)
+    add_backend_options(ev, "the batches acted on by agent processes on the Ray workers (slow agents: the planner)")
     ev.set_defaults(run=_evaluate)
 
     tr = sub.add_parser(
         "train", help="train a learning agent (IRRL or an SB3 baseline) with validation, checkpoints and curves"
     )
-    tr.add_argument("algorithm", choices=TRAINABLE)
-    tr.add_argument("--task", choices=tasks, required=True)
+    tr.add_argument("algorithm", choices=TRAINABLE, help="irrl (the paper's algorithm) or an SB3 baseline")
+    _task_option(tr, every=False, required=True)
     tr.add_argument(
         "--setting",
         choices=["fast", "paper", "scratch"],
@@ -320,7 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("--config", type=Path, help="a TOML config instead of the default one")
     tr.add_argument("--out", type=Path, help="run directory (default runs/<algorithm>-<task>[-<setting>]-seed<seed>)")
-    tr.add_argument("--seed", type=int)
+    tr.add_argument("--seed", type=int, help="training seed (default: the config's, 0)")
     tr.add_argument("--total-samples", type=int, help="training states (default: the config's, 300k)")
     tr.add_argument("--time-budget", type=float, help="wall-clock budget in seconds (default: the config's)")
     tr.add_argument("--eval-every", type=int, help="validation interval in training states (default: the config's)")
@@ -334,28 +367,40 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr.add_argument("--wandb", action="store_true", help="log to Weights & Biases too (pip install wandb)")
     tr.set_defaults(run=_train)
 
     rp = sub.add_parser("reproduce", help="train IRRL, its K=1 ablation and the baselines over seeds; write the report")
     rp.add_argument("--budget", choices=["smoke", "full"], required=True, help="smoke: minutes (CI); full: 300k each")
     rp.add_argument("--out", type=Path, help="runs folder (default results/reproduce-full or runs/reproduce-smoke)")
     rp.add_argument("--report", type=Path, help="markdown report (default docs/results.md for full, OUT/results.md)")
-    rp.add_argument("--jobs", type=int, default=1, help="training runs at once, the cores shared among them")
+    rp.add_argument(
+        "--jobs", type=int, default=1, help="training runs at once, the cores shared among them (local backend)"
+    )
     rp.add_argument("--algorithms", nargs="+", choices=REPRODUCED, help="a subset (default all)")
-    rp.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(rp)
     rp.add_argument("--seeds", type=int, nargs="+", help="training seeds (default 0 1 2)")
     rp.add_argument("--report-only", action="store_true", help="train nothing; report the runs finished so far")
+    add_backend_options(rp, "each run a Ray task with one CPU")
+    rp.add_argument(
+        "--storage", metavar="PATH|URI", help="the runs folder every Ray node sees (default --out; file:// URIs too)"
+    )
     rp.set_defaults(run=_reproduce)
 
     rd = sub.add_parser("render", help="render an agent's kick(s) off-screen to .mp4, .gif or .png")
     rd.add_argument("agent", type=Path, help="a Python file that defines `class Agent`")
-    rd.add_argument("--task", choices=tasks, required=True)
+    _task_option(rd, every=False, required=True)
     rd.add_argument("--seed", type=int, default=0, help="draws the state(s) and the flight parameters")
     rd.add_argument("--out", type=Path, required=True, help="kick.mp4, kick.gif or kick.png (the last frame)")
     rd.add_argument("--states", type=int, default=1, help="several kicks tiled in a montage")
-    rd.add_argument("--camera", choices=["side", "behind", "top"], default="side")
-    rd.add_argument("--width", type=int, default=640)
-    rd.add_argument("--height", type=int, default=480)
+    rd.add_argument(
+        "--camera",
+        choices=["side", "behind", "top"],
+        default="side",
+        help="side: across the kick (default); behind: from behind the ball; top: from above",
+    )
+    rd.add_argument("--width", type=int, default=640, help="pixels of the whole picture (default 640)")
+    rd.add_argument("--height", type=int, default=480, help="pixels of the whole picture (default 480)")
     add_agent_process_options(rd)
     rd.set_defaults(run=_render)
 
@@ -367,13 +412,18 @@ def build_parser() -> argparse.ArgumentParser:
     sm.set_defaults(run=_submit)
 
     lb = sub.add_parser("leaderboard", help="build the leaderboard, or verify an agent on the hidden seed")
-    lb.add_argument("action", choices=["build", "verify", "register-seed"])
+    lb.add_argument(
+        "action",
+        choices=["build", "verify", "register-seed"],
+        help="build: the site from the entries; verify: evaluate an agent on the hidden seed and sign its entry; "
+        "register-seed: make (or register) the hidden seed and signing key",
+    )
     lb.add_argument("agent", type=Path, nargs="?", help="with verify: the agent file")
-    lb.add_argument("--task", choices=[*tasks, "all"], default="all")
+    _task_option(lb)
     lb.add_argument("--hidden-seed-file", type=Path, help="file outside the repository holding the hidden seed")
-    lb.add_argument("--batch", type=int, default=1000)
+    lb.add_argument("--batch", type=int, default=1000, help="with verify: observations per `act` call (default 1000)")
     lb.add_argument("--from", dest="from_url", metavar="URL", help="with build: first mirror a service's entries")
-    lb.add_argument("--quiet", action="store_true")
+    lb.add_argument("--quiet", action="store_true", help="with verify: no progress bar")
     lb.add_argument(
         "--signing-key", type=Path, help="with verify: the Ed25519 key (default: beside the hidden seed's file)"
     )
@@ -395,10 +445,30 @@ def build_parser() -> argparse.ArgumentParser:
     add_serve_parser(sub)
 
     cmp = sub.add_parser("compare", help="paired comparison of two result files (difference in Re, McNemar)")
-    cmp.add_argument("a", type=Path)
-    cmp.add_argument("b", type=Path)
+    cmp.add_argument("a", type=Path, help="result file A (football-bench evaluate --out)")
+    cmp.add_argument("b", type=Path, help="result file B, of the same task, seed and protocol")
     cmp.set_defaults(run=_compare)
     return parser
+
+
+OUTPUTS = {
+    "evaluate": {"out": "file", "plots": "folder"},
+    "render": {"out": "file"},
+    "train": {"out": "folder"},
+    "reproduce": {"out": "folder", "report": "file"},
+    "diagnose": {"out": "folder"},
+}
+"""Each command's outputs by option, a file or a folder: checked before any work is done."""
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """A ``ValueError`` for an output that is a folder where a file is written, or the other way round."""
+    for name, kind in OUTPUTS.get(args.command, {}).items():
+        path = getattr(args, name, None)
+        if path is not None and kind == "file" and path.is_dir():
+            raise ValueError(f"--{name} {path} is a folder; give the name of the file to write.")
+        if path is not None and kind == "folder" and path.exists() and not path.is_dir():
+            raise ValueError(f"--{name} {path} is a file; give a folder (made when missing).")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -412,13 +482,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     from football_bench.render import RenderError
 
     try:
+        _check_outputs(args)
         return args.run(args)
     except (AgentError, ResultFileError, CompareError, RenderError, SubmitError, ValueError) as exc:
         print(f"football-bench: error: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # a file or folder of the command line that is missing, a folder, unreadable...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"football-bench: error: {where}{exc.strerror or exc}.", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("football-bench: interrupted; no partial result file was written.", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if os.environ.get(TRACEBACK_ENV):
+            raise
+        print(
+            f"football-bench: error: {type(exc).__name__}: {exc}\nThis is a bug of football-bench, not of your "
+            f"input: please report it with the command (set {TRACEBACK_ENV}=1 to see where it happened).",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

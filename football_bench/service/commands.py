@@ -7,12 +7,14 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 
+from football_bench.cluster import add_backend_options, check_backend, connected, run_child
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
-from football_bench.tasks import TASKS
+from football_bench.tasks import TASKS, known_tasks, task_name
 
 DEFAULT_DATA = Path("service-data")
 DATABASE_ENV = "FOOTBALL_BENCH_DATABASE"
@@ -67,8 +69,8 @@ def _worker_options(parser: argparse.ArgumentParser) -> None:
 def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     serve = sub.add_parser("serve", help="the submission service: HTTP API, job queue, workers, live leaderboard")
     _common(serve)
-    serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=int, default=8000)
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1, this machine)")
+    serve.add_argument("--port", type=int, default=8000, help="port to listen on (default 8000)")
     serve.add_argument("--workers", type=int, default=1, help="worker processes started beside the server (default 1)")
     serve.add_argument("--max-upload-mb", type=float, default=16.0, help="largest upload (default 16)")
     serve.add_argument("--daily-limit", type=int, default=20, help="submissions per user in 24 hours (default 20)")
@@ -83,19 +85,27 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     worker.add_argument("--parent-pid", type=int, help=argparse.SUPPRESS)
     worker.add_argument("--ready-fd", type=int, help=argparse.SUPPRESS)  # written to once the worker is ready
     worker.add_argument("--check", action="store_true", help="check the seed, the key and the database, then exit")
+    add_backend_options(worker, "the workers run as Ray tasks of one CPU on the cluster")
+    worker.add_argument("--workers", type=int, help="with --backend ray: worker tasks (default one per cluster CPU)")
     worker.set_defaults(run=_worker)
     user = actions.add_parser("create-user", help="add a user and print their API token (shown once)")
     _common(user)
-    user.add_argument("name")
+    user.add_argument("name", help="the user's name: lower-case letters, digits, ., - and _")
     user.set_defaults(run=_create_user)
 
 
 def add_submit_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("to a submission service (SPEC §11)")
     group.add_argument("--server", help="the service's URL: upload the agent (.py, or .zip with its weights)")
-    group.add_argument("--task", choices=[*TASKS, "all"], default="all")
+    group.add_argument(
+        "--task",
+        type=task_name,
+        choices=[*TASKS, "all"],
+        default="all",
+        help=f"with --server: the task, by name or id: {known_tasks()}, or all (the default)",
+    )
     group.add_argument("--name", help="the agent's name on the leaderboard (default: the file's name)")
-    group.add_argument("--description", default="")
+    group.add_argument("--description", default="", help="with --server: a line about the agent on its entry")
     group.add_argument("--token-file", type=Path, help="file holding the API token (default: FOOTBALL_BENCH_TOKEN)")
     group.add_argument("--no-wait", action="store_true", help="print the job id and return")
 
@@ -136,6 +146,8 @@ def _logging() -> None:
 def _url(args: argparse.Namespace) -> str:
     from football_bench.service.db import database_url
 
+    if args.data.exists() and not args.data.is_dir():
+        raise ValueError(f"--data {args.data} is a file; give the service's folder (made when missing).")
     args.data.mkdir(parents=True, exist_ok=True)
     return database_url(args.database, args.data)
 
@@ -148,7 +160,7 @@ def _check_counts(args: argparse.Namespace) -> None:
         ("daily_limit", 1),
         ("max_upload_mb", 0.01),
     ):
-        if getattr(args, name, least) < least:
+        if getattr(args, name, None) is not None and getattr(args, name) < least:
             raise ValueError(f"--{name.replace('_', '-')} must be at least {least}.")
 
 
@@ -185,8 +197,49 @@ def _serve(args: argparse.Namespace) -> int:
     )
 
 
+RAY_WORKER_RETRIES = 3
+"""Restarts of a Ray worker task whose node or process was lost (its job returns to the queue with its lease)."""
+
+
+def _worker_on_ray_task(command: list[str], log: str, env: dict[str, str]) -> int:
+    """One worker, a Ray task: ``serve worker`` in a child process that dies with the task."""
+    return run_child(command, log_path=log, env={**os.environ, **env}, cwd=os.getcwd())[0]
+
+
+def _workers_on_ray(args: argparse.Namespace) -> int:
+    """``serve worker --backend ray``: the workers as Ray tasks of one CPU each, until interrupted (which
+    gives their jobs back to the queue)."""
+    if args.workers is not None and args.workers < 1:
+        raise ValueError("--workers must be at least 1.")
+    data = args.data.resolve()
+    args.data, args.leaderboard = data, args.leaderboard.resolve()
+    for name in ("hidden_seed_file", "signing_key"):
+        if getattr(args, name) is not None:
+            setattr(args, name, Path(getattr(args, name)).resolve())
+    command = [sys.executable, "-m", "football_bench.cli", "serve", "worker", "--data", str(data)]
+    command += [*_worker_args(args), "--poll", str(args.poll)] + (["--check"] if args.check else [])
+    env = {DATABASE_ENV: args.database} if args.database else {}
+    data.mkdir(parents=True, exist_ok=True)
+    with connected(args.address) as ray:
+        n = args.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        task = ray.remote(_worker_on_ray_task).options(num_cpus=1, max_retries=RAY_WORKER_RETRIES)
+        refs = [task.remote(command, str(data / "ray-workers.log"), env) for _ in range(n)]
+        print(f"serve worker: {n} workers on Ray; their log: {data / 'ray-workers.log'}", file=sys.stderr)
+        signal.signal(signal.SIGTERM, signal.default_int_handler)
+        try:
+            return max(ray.get(refs))
+        except KeyboardInterrupt:
+            for ref in refs:
+                ray.cancel(ref)  # each task stops its worker with SIGTERM: the job goes back to the queue
+            ray.wait(refs, num_returns=n, timeout=30)
+            return 0
+
+
 def _worker(args: argparse.Namespace) -> int:
     _require("sqlalchemy", "alembic")
+    check_backend(args.backend, args.address)
+    if args.backend == "ray":
+        return _workers_on_ray(args)
     from football_bench.evaluation.sandbox import resolve_isolation
     from football_bench.service.db import check_migrated, connect, sessions
     from football_bench.service.worker import Worker, WorkerConfig, load_verifier
