@@ -814,15 +814,18 @@ FIGURES = (
 """The pictures of ``docs/media`` the page shows, by file name, with their captions."""
 SCREENSHOTS = ("leaderboard_desktop.png", "leaderboard_phone.png")
 """The page itself as the browser test sees it (``tests/test_leaderboard.py``), kept in ``docs/media``."""
+NOT_ON_THE_PAGE = (r"reproduce_full_[a-z0-9]+(-[a-z0-9]+)+_[a-z]+", r"aero-validation")
+"""Pictures of ``docs/media`` that belong to no one task's section: the statistics over several tasks
+(docs/results.md) and the ball models against measured kicks (docs/physics.md)."""
 
 
 def _figures(media: Path) -> dict[str, list[tuple[str, str]]]:
     """``media``'s PNG files with a caption, by short task name: (file name, caption). A file that no
     pattern of :data:`FIGURES` names is left out, and said so; the page's own screenshots
-    (:data:`SCREENSHOTS`) are left out silently."""
+    (:data:`SCREENSHOTS`) and the pictures of no one task (:data:`NOT_ON_THE_PAGE`) are left out silently."""
     found: dict[str, list[tuple[str, str]]] = {}
     for path in sorted(media.glob("*.png")) if media.is_dir() else []:
-        if path.name in SCREENSHOTS:
+        if path.name in SCREENSHOTS or any(re.fullmatch(p, path.stem) for p in NOT_ON_THE_PAGE):
             continue
         for pattern, caption in FIGURES:
             m = re.fullmatch(pattern, path.stem)
