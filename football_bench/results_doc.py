@@ -30,7 +30,6 @@ from football_bench.tasks import TASKS, get_task
 DOC = REPO_ROOT / "docs" / "results.md"
 ENTRIES = REPO_ROOT / "leaderboard" / "entries"
 RUNS = REPO_ROOT / "results" / "reproduce-full" / "runs"
-AERO_RESULTS = REPO_ROOT / "results" / "aero"
 BLOCK = re.compile(r"<!-- table:(?P<name>[\w-]+):begin -->\n.*?<!-- table:(?P=name):end -->", re.S)
 
 AGENTS: list[tuple[str, str, str | None]] = [
@@ -192,7 +191,8 @@ AERO_AGENTS: list[tuple[str, str]] = [
     ("td3", "TD3 (`agents/td3_{task}.py`)"),
     ("planner", "model-based ceiling (`agents/planner.py`)"),
 ]
-"""Rows of the cross-model table: the agent's result file ``results/aero/<name>.<task>.json`` and its label."""
+"""Rows of the cross-model table: the agent's self-reported leaderboard entry
+(``leaderboard/entries/<task>/<name>.self.json``) and its label."""
 
 
 def aero() -> str:
@@ -207,8 +207,8 @@ def aero() -> str:
     ]
     for task in TASKS:
         for name, label in AERO_AGENTS:
-            doc = _json(AERO_RESULTS / f"{name}.{task}.json")
-            if doc is None:
+            doc = _json(ENTRIES / task / f"{name}.self.json")
+            if doc is None or "Re_other_aero" not in doc["metrics"]:
                 continue
             m = doc["metrics"]
             other = m["Re_other_aero"]

@@ -98,7 +98,8 @@ def test_kick_laws_are_the_agents_of_the_leaderboard_entries(agent, task):
     assert isinstance(loaded.agent, KICK_LAWS[agent])
     entry = json.loads((REPO_ROOT / "leaderboard" / "entries" / task / f"{agent}.self.json").read_text())
     metrics = football_bench.evaluate(loaded.agent, task, progress=False).doc["metrics"]
-    metrics.pop("Re_other_aero")  # the entries predate the cross-model figure
+    if "Re_other_aero" not in entry["metrics"]:
+        metrics.pop("Re_other_aero")  # an entry made before the cross-model figure
     assert metrics == entry["metrics"]
 
 
