@@ -3,6 +3,7 @@ the schema is brought to the latest migration with Alembic."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event
@@ -53,7 +54,7 @@ def sessions(engine: Engine) -> sessionmaker[Session]:
 def alembic_config(engine: Engine):
     from alembic.config import Config
 
-    config = Config()
+    config = Config(stdout=sys.stdout)  # alembic's default is the sys.stdout of its import, maybe closed since
     config.set_main_option("script_location", str(MIGRATIONS))
     config.attributes["engine"] = engine
     return config
