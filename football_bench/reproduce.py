@@ -58,12 +58,12 @@ class Budget:
 
 
 BUDGETS = {
-    "smoke": Budget("smoke", 3_072, 60.0, 1_024, 200, hidden=(64, 64)),
+    "smoke": Budget("smoke", 3_072, 60.0, 1_024, 200, hidden=(64, 64), seeds=(0, 1)),
     "full": Budget("full", 300_000, 900.0, 10_000, 1_000),
 }
-"""smoke: minutes for all the runs with small networks, to show the machinery works (its
-figures are not results). full: the paper's budget of 300k training states per run (Table 5), with the
-15-minute training budget of the IRRL issue."""
+"""smoke: minutes for all the runs with small networks over two seeds (the fewest that statistics over
+seeds take), to show the machinery works (its figures are not results). full: the paper's budget of 300k
+training states per run (Table 5), with the 15-minute training budget of the IRRL issue."""
 
 
 VARIANT_FLAGS = {"": [], "scratch": ["--setting", "scratch"], "k1": ["--k", "1"], "target": ["--target-networks"]}

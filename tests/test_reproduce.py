@@ -110,17 +110,19 @@ def test_two_run_reproduction_resumes_and_reports(tmp_path, capsys):
 @pytest.mark.slow
 def test_smoke_reproduction_end_to_end(tmp_path, capsys):
     """The CI run of ``reproduce --budget smoke``: every algorithm on every task (irrl-scratch where the task has
-    its config), x 3 seeds, tables and plots."""
+    its config), x the smoke budget's seeds, tables and plots."""
     out = tmp_path / "smoke"
     assert main(["reproduce", "--budget", "smoke", "--jobs", "2", "--out", str(out)]) == 0
     report = (out / "results.md").read_text()
     assert "SMOKE BUDGET: these figures are not results" in report
+    seeds = len(BUDGETS["smoke"].seeds)
     n_runs = len(plan(BUDGETS["smoke"], ALGORITHMS, tuple(TASKS)))
-    assert n_runs == 3 * (7 * len(TASKS) + 1) and f"{n_runs} of {n_runs} runs finished." in report
+    assert n_runs == seeds * (7 * len(TASKS) + 1) and f"{n_runs} of {n_runs} runs finished." in report
     for task in TASKS.values():
         section = report.split(f"### {task.id}")[1].split("###")[0]
         for algorithm in ALGORITHMS:
-            assert (f"| **{algorithm}** | 3 |" in section) == trains_on(algorithm, task.name), (task.id, algorithm)
+            trained = trains_on(algorithm, task.name)
+            assert (f"| **{algorithm}** | {seeds} |" in section) == trained, (task.id, algorithm)
         assert ("paper: irrl" in section) == (task.paper is not None)
         ceiling = Path(str(CEILING_RESULTS).format(task=task.name)).is_file()
         assert ("model-based ceiling" in section) == ceiling
@@ -131,11 +133,11 @@ def test_smoke_reproduction_end_to_end(tmp_path, capsys):
         resources = (run / "resources.json").read_text()
         assert '"cpu_time_s"' in resources and (run / "result.json").is_file()
     # again: everything is kept, nothing is trained twice, the report is the same
-    stamp = (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns
+    stamp = (out / "runs" / "ppo-chip-seed1" / "summary.json").stat().st_mtime_ns
     capsys.readouterr()
     assert main(["reproduce", "--budget", "smoke", "--out", str(out)]) == 0
     assert f"{n_runs} of {n_runs} runs already trained; 0 to go" in capsys.readouterr().out
-    assert (out / "runs" / "ppo-chip-seed2" / "summary.json").stat().st_mtime_ns == stamp
+    assert (out / "runs" / "ppo-chip-seed1" / "summary.json").stat().st_mtime_ns == stamp
     assert (out / "results.md").read_text() == report
     # a second reproduction into the same folder is refused while one trains there
     with open(out / ".lock", "w") as lock:
