@@ -68,10 +68,12 @@ def run_durations(out: Path) -> dict[str, float]:
 
 def markdown(figures: dict[str, object]) -> str:
     cores, serial, work, longest = (figures[k] for k in ("cores", "serial_s", "work_s", "longest_run_s"))
+    before, after = figures["load_average"]
     lines = [
         BEGIN,
-        f"Measured by `benchmarks/bench_reproduce.py` on this project's development machine ({cores} cores, shared "
-        f"with other work while it ran: the times are noisy), `reproduce --budget smoke {figures['subset']}` "
+        f"Measured by `benchmarks/bench_reproduce.py` on this project's development machine ({cores} cores; 1-minute "
+        f"load average {before:.1f} before, {after:.1f} after: a shared machine's times are noisy), "
+        f"`reproduce --budget smoke {figures['subset']}` "
         f"({figures['runs']} runs):",
         "",
         "| | wall time |",
@@ -112,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     cores = os.cpu_count() or 1
     subset = {"tasks": (args.task,), "algorithms": tuple(args.algorithms), "seeds": tuple(args.seeds)}
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="bench-reproduce-") as scratch:
         local, ray_out = Path(scratch) / "local", Path(scratch) / "ray"
         ray_start = ray_start_up(cores)
@@ -119,6 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         ray_s = _timed(out=ray_out, backend="ray", **subset)
         report_s = _timed(out=local, report_only=True, **subset)
         durations = run_durations(ray_out)
+    load_after = os.getloadavg()[0]
     serial, work, longest = ray_start + report_s, sum(durations.values()), max(durations.values())
     one = serial + work / cores
     machines = {}
@@ -128,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     seeds = " ".join(map(str, args.seeds))
     figures = {
         "cores": cores,
+        "load_average": (load_before, load_after),
         "subset": f"--task {args.task} --algorithms {' '.join(args.algorithms)} --seeds {seeds}",
         "runs": len(durations),
         "local_s": local_s,
