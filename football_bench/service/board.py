@@ -140,6 +140,7 @@ def _document(task_id: str, root: Path, entries: list[Entry], jobs: dict[str, Jo
             "doc": doc,
         }
 
-    ranked = [{"rank": r["rank"], "tied": r["tied"], **row(r["doc"])} for r in lb.ranked(task_id, True, root)]
-    references = [row(e.doc) for e in lb.references(task_id, lb.entries(root)) if e.verified]
+    found = lb.entries(root)  # read and checked once for both lists
+    ranked = [{"rank": r["rank"], "tied": r["tied"], **row(r["doc"])} for r in lb.ranked(task_id, True, root, found)]
+    references = [row(e.doc) for e in lb.references(task_id, found) if e.verified]
     return {"task": task_id, "entries": ranked, "references": references}
