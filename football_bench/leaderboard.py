@@ -467,7 +467,7 @@ COLUMNS = [
     Column(
         "Re under the other models % (mean / worst)",
         lambda r: [_other_aero(r.doc["metrics"])],
-        lambda r: repr(r.doc["metrics"]["Re_other_aero"]["mean"]) if "Re_other_aero" in r.doc["metrics"] else "-1",
+        lambda r: _number_or_minus(r.doc["metrics"].get("Re_other_aero", {}).get("mean")),
     ),
     Column(
         "R_r mean %", lambda r: [_pct(r.doc["metrics"]["R_r"]["mean"])], lambda r: repr(r.doc["metrics"]["R_r"]["mean"])
@@ -893,12 +893,18 @@ def _code(text: str) -> str:
     return re.sub(r"`([^`]*)`", r"<code>\1</code>", html.escape(text))
 
 
-def build_site(root: Path | None = None, media: Path | None = None, shown: list[TaskBoard] | None = None) -> str:
-    """``site/index.html`` of the leaderboard folder ``root`` with the figures of ``media``."""
+def build_site(
+    root: Path | None = None,
+    media: Path | None = None,
+    shown: list[TaskBoard] | None = None,
+    figures: dict[str, list[tuple[str, str]]] | None = None,
+) -> str:
+    """``site/index.html`` of the leaderboard folder ``root`` with the figures of ``media`` (``shown``,
+    ``figures``: its :func:`boards` and :func:`_figures`, when already made)."""
     root = LEADERBOARD_DIR if root is None else root
     media = REPO_ROOT / "docs" / "media" if media is None else media
     shown = boards(root) if shown is None else shown
-    figures = _figures(media)
+    figures = _figures(media) if figures is None else figures
     prefix = _repo_prefix(root / "site")
     parts = [
         "<!DOCTYPE html>",
@@ -931,9 +937,10 @@ def build(root: Path | None = None, media: Path | None = None) -> list[Path]:
     if (site / "media").exists():
         shutil.rmtree(site / "media")
     (site / "media").mkdir(parents=True)
-    for figures in _figures(media).values():
-        for file, _ in figures:
+    figures = _figures(media)
+    for task_figures in figures.values():
+        for file, _ in task_figures:
             shutil.copyfile(media / file, site / "media" / file)
     index = site / "index.html"
-    index.write_text(build_site(root, media, shown))
+    index.write_text(build_site(root, media, shown, figures))
     return [readme, index]

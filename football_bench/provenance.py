@@ -83,11 +83,6 @@ def _hardware(run: dict[str, Any]) -> str | None:
     return f"{cpu}, {count} CPUs" if isinstance(count, int) else cpu
 
 
-def hardware(doc: dict[str, Any]) -> str | None:
-    """The machine a result file was made on, as its ``run`` records it."""
-    return _hardware(doc.get("run") or {})
-
-
 _SEED_SUFFIX = re.compile(r"-seed\d+$")
 
 
