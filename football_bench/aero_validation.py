@@ -67,14 +67,29 @@ KICKS: tuple[MeasuredKick, ...] = (
 
 @dataclass(frozen=True)
 class Flown:
-    """One kick flown under one model: its track ``(T, 4)`` of ``(t, x, y, z)`` and the measured quantities."""
+    """One kick flown under one model: its track ``(T, 4)`` of ``(t, x, y, z)``, and the measured quantities
+    derived from it."""
 
     kick: MeasuredKick
     aero: str
     track: np.ndarray
-    range_m: float
-    apex_m: float
-    curl_m: float | None
+
+    @property
+    def range_m(self) -> float:
+        """Where the ball lands along x [m]."""
+        return float(self.track[-1, 1])
+
+    @property
+    def apex_m(self) -> float:
+        """Highest point of the ball centre [m]."""
+        return float(self.track[:, 3].max())
+
+    @property
+    def curl_m(self) -> float | None:
+        """Sideways deviation from the launch line at the kick's measured ``x`` [m] (None: none measured)."""
+        if self.kick.curl_at_x_m is None:
+            return None
+        return float(np.interp(self.kick.curl_at_x_m, self.track[:, 1], self.deviation_m()))
 
     def deviation_m(self) -> np.ndarray:
         """Sideways distance of each track point from the launch line [m] (positive to its left)."""
@@ -90,12 +105,7 @@ def fly_all() -> list[Flown]:
     params = FlightParams.nominal(len(KICKS))
     for aero in AERO_NAMES:
         result = make_engine("fast", aero=aero).fly(np.zeros_like(vel), vel, omega, params, record=True)
-        for kick, track in zip(KICKS, result.trajectories or [], strict=True):
-            partial = Flown(kick, aero, track, float(track[-1, 1]), float(track[:, 3].max()), None)
-            curl = None
-            if kick.curl_at_x_m is not None:
-                curl = float(np.interp(kick.curl_at_x_m, track[:, 1], partial.deviation_m()))
-            flown.append(Flown(kick, aero, track, partial.range_m, partial.apex_m, curl))
+        flown += [Flown(kick, aero, track) for kick, track in zip(KICKS, result.trajectories or [], strict=True)]
     return flown
 
 
