@@ -46,8 +46,8 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
         self._shown: np.ndarray | None = None
         self.last_kick: dict[str, Any] | None = None
         """State, action, outcome and recorded flight of the last step (for renders)."""
-        self._frames: dict[str, list[np.ndarray]] = {}
-        """The renders of the scene as it is now, by render mode: drawn once per kick."""
+        self._frames: list[np.ndarray] | None = None
+        """The render of the scene as it is now (in the env's one render mode): drawn once per kick."""
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         """Draw a state; ``options={"state": s}`` sets one instead (checked against the task)."""
@@ -56,7 +56,7 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
             self._state = self.task.check_states(options["state"])[0]
         else:
             self._state = self.task.sample_states(self.np_random, 1)[0]
-        self._shown, self.last_kick, self._frames = self._state, None, {}
+        self._shown, self.last_kick, self._frames = self._state, None, None
         return self._state.astype(np.float32), {}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -72,7 +72,7 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         outcome = outcome.reshape(1)
         self.last_kick = {"state": state, "action": np.asarray(action), "outcome": outcome, "flight": flight}
-        self._frames = {}
+        self._frames = None
         return state.astype(np.float32), float(outcome.reward[0]), True, False, single(outcome_info(outcome))
 
     def render(self) -> np.ndarray | list[np.ndarray] | None:
@@ -86,9 +86,9 @@ class KickEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._shown is None:
             raise RuntimeError(f"{self.task.id}: call reset() before render().")
         last_only = self.render_mode == "rgb_array"
-        if self.render_mode not in self._frames:
-            self._frames[self.render_mode] = env_frames(self.task, self.last_kick, self._shown, last_only=last_only)
-        frames = [f.copy() for f in self._frames[self.render_mode]]
+        if self._frames is None:
+            self._frames = env_frames(self.task, self.last_kick, self._shown, last_only=last_only)
+        frames = [f.copy() for f in self._frames]
         return frames[-1] if last_only else frames
 
 
