@@ -210,6 +210,7 @@ class IRRL:
         if self.device is not None:
             self.actor.to(self.device)
             self.critic.to(self.device)
+        self._spin_off = SPIN_OFF.to(self.device or "cpu")  # moved once, not at every actor step
         if config.spin_free_after_samples > 0:
             with torch.no_grad():
                 self.actor.net[-1].weight[SPIN].zero_()
@@ -354,7 +355,7 @@ class IRRL:
         critic = self.target_critic or self.critic
         action = self.actor(s)
         if spin_held:
-            action = action * SPIN_OFF.to(action.device)  # no gradient reaches the spin outputs
+            action = action * self._spin_off  # no gradient reaches the spin outputs
         q = critic(s, action).mean()
         self.actor_opt.zero_grad()
         (-q).backward()
