@@ -298,7 +298,7 @@ class BaselineRun:
         elapsed = 0.0
         if resume:
             saved = load_checkpoint(self.meta)
-            check_same_settings(run_dir, saved["config"], dataclasses.asdict(config))
+            check_same_settings(run_dir, saved["config"], config)
             self.model = restore_model(config, self.env, run_dir, saved["counters"])
             rows, elapsed = saved["curve"], saved["elapsed_s"]
             torch.set_rng_state(saved["torch_rng"])

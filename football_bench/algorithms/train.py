@@ -124,8 +124,12 @@ def check_run_dir(run_dir: Path, resume: bool) -> Path:
     return checkpoint
 
 
-def check_same_settings(run_dir: Path, saved: dict[str, Any], config: dict[str, Any]) -> None:
-    mismatch = sorted(k for k, v in config.items() if k not in BUDGET_FIELDS and saved.get(k) != v)
+def check_same_settings(run_dir: Path, saved: dict[str, Any], config: Any) -> None:
+    """Refuse to resume a checkpoint made with other settings than the dataclass ``config``'s. A setting the
+    checkpoint predates counts as its default (what such a run trained with)."""
+    defaults = {f.name: f.default for f in dataclasses.fields(config) if f.default is not dataclasses.MISSING}
+    current = dataclasses.asdict(config)
+    mismatch = sorted(k for k, v in current.items() if k not in BUDGET_FIELDS and saved.get(k, defaults.get(k)) != v)
     if mismatch:
         raise ValueError(
             f"{run_dir}: the checkpoint was made with other settings ({', '.join(mismatch)}); resume with the "
@@ -311,8 +315,7 @@ def train_irrl(
     elapsed = 0.0
     if resume:
         saved = load_checkpoint(checkpoint)
-        # A run from before --device ran on the host.
-        check_same_settings(run_dir, {"device": "cpu", **saved["config"]}, dataclasses.asdict(config))
+        check_same_settings(run_dir, saved["config"], config)
         learner.load_state_dict(saved["learner"])
         rows, elapsed = saved["curve"], saved["elapsed_s"]
     elif config.start_agent:
