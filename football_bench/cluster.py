@@ -101,6 +101,11 @@ def connected(address: str | None) -> Iterator[Any]:
         ray.shutdown()
 
 
+def worker_count(ray: Any, asked: int | None) -> int:
+    """``asked`` workers, or one per CPU of the connected Ray cluster."""
+    return asked or max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+
 def _die_with_parent() -> Callable[[], None]:
     libc = ctypes.CDLL(None, use_errno=True)  # loaded before the fork: the child only makes the call
 

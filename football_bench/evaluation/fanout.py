@@ -71,10 +71,10 @@ class FannedAgent(AgentProcess):
         self._actors: list[Any] = []
 
     def _start(self) -> None:
-        from football_bench.cluster import connected
+        from football_bench.cluster import connected, worker_count
 
         self._ray = ray = self._stack.enter_context(connected(self._address))
-        n = self._workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        n = worker_count(ray, self._workers)
         actor = ray.remote(num_cpus=1, max_restarts=0)(_Actor)
         args = (str(self.path.resolve()), self.spec, self.limits, self.isolation, self._given_secrets, self.where)
         self._actors = [actor.remote(*args) for _ in range(n)]

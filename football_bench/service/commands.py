@@ -11,7 +11,7 @@ import signal
 import sys
 from pathlib import Path
 
-from football_bench.cluster import add_backend_options, check_backend, connected, run_child
+from football_bench.cluster import add_backend_options, check_backend, connected, run_child, worker_count
 from football_bench.constants import REPO_ROOT
 from football_bench.evaluation.limits import add_agent_process_options, limits_from_args
 from football_bench.tasks import TASKS, known_tasks, task_name
@@ -221,7 +221,7 @@ def _workers_on_ray(args: argparse.Namespace) -> int:
     env = {DATABASE_ENV: args.database} if args.database else {}
     data.mkdir(parents=True, exist_ok=True)
     with connected(args.address) as ray:
-        n = args.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        n = worker_count(ray, args.workers)
         task = ray.remote(_worker_on_ray_task).options(num_cpus=1, max_retries=RAY_WORKER_RETRIES)
         refs = [task.remote(command, str(data / "ray-workers.log"), env) for _ in range(n)]
         print(f"serve worker: {n} workers on Ray; their log: {data / 'ray-workers.log'}", file=sys.stderr)
