@@ -95,13 +95,21 @@ class Camera:
     elevation: float
 
 
+def camera_axes(azimuth_deg: float, elevation_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MuJoCo's free camera's unit axes (forward, right, up) for its azimuth and elevation [deg]."""
+    a, e = math.radians(azimuth_deg), math.radians(elevation_deg)
+    forward = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    right = np.array([math.sin(a), -math.cos(a), 0.0])
+    return forward, right, np.cross(right, forward)
+
+
 def camera_for(
     name: str,
     start: np.ndarray,
     end: np.ndarray,
     frame: np.ndarray | None = None,
     aspect: float = 4 / 3,
-    fovy_deg: float = 45.0,
+    fovy_deg: float = CAMERA_FOVY_DEG,
 ) -> Camera:
     """``side`` (broadcast view across the kick, which runs left to right), ``behind`` (from behind the ball
     along the kick) or ``top`` (top-down), at the distance that frames take-off, end and the points ``frame``
@@ -114,10 +122,7 @@ def camera_for(
         raise ValueError(f"unknown camera {name!r}; choose one of {CAMERAS}.")
     azimuth, elevation = angles[name]
     points = np.vstack([start, end, *([] if frame is None else [np.asarray(frame, float).reshape(-1, 3)])])
-    a, e = math.radians(azimuth), math.radians(elevation)
-    forward = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
-    right = np.array([math.sin(a), -math.cos(a), 0.0])
-    up = np.cross(right, forward)
+    forward, right, up = camera_axes(azimuth, elevation)
     x, y = points @ right, points @ up
     lookat = 0.5 * (x.min() + x.max()) * right + 0.5 * (y.min() + y.max()) * up + (points @ forward).mean() * forward
     rel = points - lookat

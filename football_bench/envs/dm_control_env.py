@@ -9,7 +9,6 @@ scored by the task; the scene then shows the end of the flight.
 from __future__ import annotations
 
 import functools
-import math
 import os
 from collections import OrderedDict
 from pathlib import Path
@@ -30,7 +29,7 @@ from football_bench import constants as K
 from football_bench.envs.dm_env_env import kick_spec
 from football_bench.envs.info import outcome_info, single
 from football_bench.physics import FlightResult, Kicks, MujocoEngine
-from football_bench.render import CAMERAS, Camera, camera_for, pose_scene
+from football_bench.render import CAMERA_FOVY_DEG, CAMERAS, Camera, camera_axes, camera_for, pose_scene
 from football_bench.tasks import Outcome, Pose, Task
 
 
@@ -59,7 +58,7 @@ class KickPhysics(dm_mujoco.Physics):
         """The physics of ``task``'s scene, its flights in a one-ball MuJoCo engine of the same scene."""
         spec = mujoco.MjSpec.from_file(str(task.scene_xml))
         for name in CAMERAS:
-            spec.worldbody.add_camera(name=name)
+            spec.worldbody.add_camera(name=name, fovy=CAMERA_FOVY_DEG)
         physics = cls.from_model(wrapper.MjModel(spec.compile()))
         physics.task, physics.engine = task, _one_ball_engine(task.scene_xml)
         physics.take_off(task.obs_low)
@@ -164,9 +163,7 @@ class KickTask(base.Task):
 def _camera_pose(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     """A fixed camera's position and orientation that see what the free camera ``camera`` (``render.Camera``)
     sees (MuJoCo's free camera: forward from azimuth and elevation, up in their vertical plane)."""
-    az, el = math.radians(camera.azimuth), math.radians(camera.elevation)
-    forward = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
-    up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+    forward, right, up = camera_axes(camera.azimuth, camera.elevation)
     quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.column_stack([np.cross(forward, up), up, -forward]).ravel())
+    mujoco.mju_mat2Quat(quat, np.column_stack([right, up, -forward]).ravel())
     return np.asarray(camera.lookat) - camera.distance * forward, quat
